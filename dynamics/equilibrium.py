@@ -223,6 +223,15 @@ class LoadingPath:
         """Configurational force along the path [k lbar]."""
         return self.p * math.cos(self.alpha) - self.l_eq
 
+    def point(self, i: int) -> Equilibrium:
+        """The equilibrium at path index ``i`` (without its frequencies)."""
+        th = float(self.theta_l[i])
+        eq = _make_equilibrium(self.q, self.alpha, float(self.p[i]), self.lhat, th,
+                               spring_stiffness_from_q(self.q))
+        if self.stable is None:
+            return eq
+        return Equilibrium(**{**eq.__dict__, "stable": bool(self.stable[i])})
+
     def event(self, kind: str):
         """The first event of that kind, or ``None``."""
         for e in self.events:
@@ -632,7 +641,13 @@ def loading_path(q: float, alpha: float, n_points: int = 1000, lhat: float = 0.5
     if stability:
         from .stability import lowest_omega2
 
-        omega2_1 = np.array([lowest_omega2(q, alpha, pi, li, ki, lhat) for pi, li, ki in zip(p, l, kap)])
+        # at full insertion (no outside part left) only the axial spring-mass mode remains,
+        # omega^2 = k / (gamma (lbar + lhat)); the vibration problem itself is degenerate there
+        axial = k_hat / (1.0 + lhat) / (4.0 * math.pi**2)
+        # (the ejection point, l_eq = -lhat, is clamped against rounding below it)
+        omega2_1 = np.array([axial if 1.0 - li < 1e-9 else
+                             lowest_omega2(q, alpha, pi, max(li, -lhat), ki, lhat)
+                             for pi, li, ki in zip(p, l, kap)])
         stable = omega2_1 > 0.0
     return LoadingPath(q, alpha, lhat, bool(restab), p, th, u1, u2, l, kap, tuple(events),
                        True, 0, STATUS_MESSAGES[0], omega2_1, stable)

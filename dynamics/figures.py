@@ -1,0 +1,366 @@
+"""The paper's theory figures, regenerated from the oracle (matplotlib, Agg backend).
+
+``paper_figures(out_dir)`` writes one small PNG per figure of Bosi et al. (2016):
+
+- ``fig2_deformed_shapes.png``: deformed shapes and tip trajectory along the loading, q = 0.3
+  and q = 1.2, perfect (alpha = 0) and imperfect (alpha = 26.78 deg) (paper Fig. 2);
+- ``fig3_prototype_path.png``: the q = 0.52, alpha = 12 deg path with the five loads of the
+  prototype experiment, P = 0, 24, 44, 64, 84 N (paper Fig. 3);
+- ``fig4_paths_q0.3.png``, ``fig4_paths_q0.7.png``: theta_l-p roots of the cubic (stable solid,
+  unstable dashed) and the loading paths in u1 and u2, three tilts each (paper Fig. 4);
+- ``fig5_restabilization_map.png``: the region with alpha_max(q), the paper's fit and the
+  inset of the largest deflection (paper Fig. 5);
+- ``fig6_det_h.png``: sign(h) ln(1 + |h|) against omega^2/Omega^2 at the two example states
+  (paper Fig. 6);
+- ``fig8_q0.45_paths.png``: q = 0.45 paths for alpha = 9 and 20 deg, deflection and insertion
+  (paper Fig. 8).
+
+Every curve is computed, none is digitized from the paper.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .params import RodSleeveParameters
+
+__all__ = ["paper_figures", "plot_path", "plot_equilibria", "plot_map", "draw_rod"]
+
+STABLE_STYLE = dict(ls="-", lw=1.6)
+UNSTABLE_STYLE = dict(ls="--", lw=1.0)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _split_by_stability(x, y, stable):
+    """Two copies of ``y``: stable points only and unstable points only (joined at changes)."""
+    stable = np.asarray(stable, dtype=bool)
+    ys = np.where(stable, y, np.nan)
+    yu = np.where(~stable, y, np.nan)
+    change = np.flatnonzero(stable[1:] != stable[:-1])
+    for i in change:  # join the two styles at the change
+        ys[i + 1] = y[i + 1] if stable[i] else ys[i + 1]
+        yu[i + 1] = y[i + 1] if not stable[i] else yu[i + 1]
+        ys[i] = y[i] if stable[i + 1] else ys[i]
+        yu[i] = y[i] if not stable[i + 1] else yu[i]
+    return ys, yu
+
+
+def _to_drawing(alpha, x, y):
+    """Sleeve-frame points to a drawing frame in which the dead load points straight down."""
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return x * sa + y * ca, x * ca - y * sa
+
+
+def draw_rod(ax, eq, color="C0", lw=1.5, sleeve=True, alpha_line=1.0):
+    """Draw the deformed rod of an :class:`~dynamics.equilibrium.Equilibrium` (and the sleeve)."""
+    from .equilibrium import shape
+
+    s = np.linspace(-eq.lhat, 1.0, 160)
+    th, x, y = shape(eq, s)
+    X, Y = _to_drawing(eq.alpha, x, y)
+    ax.plot(X, Y, color=color, lw=lw, alpha=alpha_line)
+    if sleeve:
+        xs = np.array([-eq.lhat - 0.2, 0.0])
+        for off in (-0.03, 0.03):
+            SX, SY = _to_drawing(eq.alpha, xs, np.full(2, off))
+            ax.plot(SX, SY, color="0.35", lw=2.0)
+    return X[-1], Y[-1]
+
+
+# --------------------------------------------------------------------------- single plots
+def plot_path(path, filename):
+    """The loading path: p against u2 and u1 (stable solid, unstable dashed), with events."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharey=True)
+    stable = path.stable if path.stable is not None else np.ones_like(path.p, dtype=bool)
+    for ax, u, name in ((axes[0], path.u2, "u2"), (axes[1], path.u1, "u1")):
+        ys, yu = _split_by_stability(u, path.p, stable)
+        ax.plot(u, ys, color="C0", **STABLE_STYLE)
+        ax.plot(u, yu, color="C3", **UNSTABLE_STYLE)
+        for e in path.events:
+            ax.plot(u[e.index], path.p[e.index], "ko", ms=4)
+            ax.annotate(e.kind, (u[e.index], path.p[e.index]), fontsize=7,
+                        xytext=(4, -10), textcoords="offset points")
+        ax.set_xlabel(f"{name}(lbar)/lbar")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("p = P/(k lbar)")
+    fig.suptitle(f"loading path, q = {path.q:g}, alpha = {math.degrees(path.alpha):.4g} deg: "
+                 f"{'restabilizes' if path.restabilizes else 'no restabilization'}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(filename, dpi=90)
+    plt.close(fig)
+    return filename
+
+
+def plot_equilibria(res, filename):
+    """The shapes of every equilibrium at one load (stable solid, unstable dashed)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    for i, eq in enumerate(res):
+        style = "-" if eq.stable in (True, None) else "--"
+        from .equilibrium import shape
+
+        s = np.linspace(-eq.lhat, 1.0, 160)
+        th, x, y = shape(eq, s)
+        X, Y = _to_drawing(eq.alpha, x, y)
+        ax.plot(X, Y, style, color=f"C{i}", label=f"theta_l = {eq.theta_l:.3f}"
+                + ("" if eq.stable is None else (" stable" if eq.stable else " unstable")))
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7)
+    ax.set_title(f"q = {res.q:g}, alpha = {math.degrees(res.alpha):.3g} deg, p = {res.p:g}",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(filename, dpi=90)
+    plt.close(fig)
+    return filename
+
+
+def plot_map(m, filename):
+    """The restabilization region (paper Fig. 5) with the inset of the largest deflection."""
+    from .equilibrium import alpha_max_fit
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.2, 4.2))
+    a_deg = np.degrees(m.alpha)
+    ax.contourf(m.q, a_deg, m.restabilizes.T.astype(float), levels=[0.5, 1.5], colors=["#cfe3f7"])
+    ok = m.q < 1.0
+    ax.plot(m.q[ok], np.degrees(m.alpha_max[ok]), "r-", lw=1.8, label="alpha_max(q)")
+    qq = np.linspace(max(m.q.min(), 1e-3), 1.0, 200)
+    ax.plot(qq, np.degrees(alpha_max_fit(qq)), "b--", lw=1.0, label="fit, paper Eq. (cerchio)")
+    ax.set_xlabel("q")
+    ax.set_ylabel("alpha [deg]")
+    ax.set_xlim(0, max(1.0, m.q.max()))
+    ax.set_ylim(0, 90)
+    ax.text(0.15, 10, "restabilization", fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    ins = ax.inset_axes([0.55, 0.35, 0.4, 0.3])
+    ins.plot(m.q[ok], m.max_deflection[ok], "k-", lw=1.2)
+    if np.any(ok & np.isfinite(m.max_deflection)):
+        i = int(np.nanargmax(np.where(ok, m.max_deflection, np.nan)))
+        ins.plot(m.q[i], m.max_deflection[i], "ro", ms=3)
+        ins.annotate(f"{m.max_deflection[i]:.3f} at q = {m.q[i]:.2f}", (m.q[i], m.max_deflection[i]),
+                     fontsize=6, xytext=(2, -10), textcoords="offset points")
+    ins.set_xlabel("q", fontsize=7)
+    ins.set_ylabel("max u2/lbar", fontsize=7)
+    ins.tick_params(labelsize=6)
+    fig.tight_layout()
+    fig.savefig(filename, dpi=90)
+    plt.close(fig)
+    return filename
+
+
+# --------------------------------------------------------------------------- paper figures
+def _fig2(out, lhat):
+    from .equilibrium import loading_path
+
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(7, 7))
+    for row, q in enumerate((0.3, 1.2)):
+        for col, a_deg in enumerate((0.0, 26.78)):
+            ax = axes[row, col]
+            path = loading_path(q, math.radians(a_deg), 300, lhat)
+            loads = np.linspace(0.0, path.p[-1], 7)[1:]
+            if not path.restabilizes:
+                loads = np.linspace(0.0, path.p[-1], 6)[1:]
+            for k, pk in enumerate(loads):
+                i = int(np.searchsorted(path.p, pk, side="left"))
+                i = min(i, len(path.p) - 1)
+                eq = path.point(i)
+                draw_rod(ax, eq, color=plt.cm.Blues(0.35 + 0.1 * k), sleeve=(k == 0))
+                ax.annotate(f"p={path.p[i]:.2f}", _to_drawing(eq.alpha, 1 + eq.u1, eq.u2),
+                            fontsize=6, xytext=(2, 2), textcoords="offset points")
+            X, Y = _to_drawing(path.alpha, 1 + path.u1, path.u2)
+            ax.plot(X, Y, "r--", lw=1.0)
+            ax.set_aspect("equal")
+            ax.set_xlim(-0.9, 1.3)
+            ax.set_ylim(-1.2, 1.1)
+            ax.set_title(f"q = {q}, alpha = {a_deg} deg", fontsize=9)
+            ax.tick_params(labelsize=7)
+    fig.suptitle("deformed shapes along monotonic loading (paper Fig. 2); tip trajectory dashed",
+                 fontsize=9)
+    fig.tight_layout()
+    name = os.path.join(out, "fig2_deformed_shapes.png")
+    fig.savefig(name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def prototype_experiment_loads():
+    """The loads of the alpha = 12 deg experiment, P = 0, 24, 44, 64, 84 N, as ``p``."""
+    proto = RodSleeveParameters.prototype(outside_length=0.47, tilt_deg=12.0)
+    return proto, np.array([proto.p_from_force(P) for P in (0.0, 24.0, 44.0, 64.0, 84.0)])
+
+
+def _fig3(out, lhat):
+    from .equilibrium import loading_path
+
+    plt = _plt()
+    proto, p_exp = prototype_experiment_loads()
+    path = loading_path(proto.q, proto.tilt, 600, lhat, stability=True)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.8), gridspec_kw={"width_ratios": [1.3, 1]})
+    ys, yu = _split_by_stability(path.u2, path.p, path.stable)
+    ax.plot(path.u2, ys, "k-", lw=1.5)
+    ax.plot(path.u2, yu, "k--", lw=1.0)
+    u2_exp = np.interp(p_exp, path.p, path.u2)
+    ax.plot(u2_exp, p_exp, "o", color="red", ms=6, zorder=3)
+    for lab, u, pp in zip("ABCDE", u2_exp, p_exp):
+        ax.annotate(lab, (u, pp), xytext=(5, -3), textcoords="offset points", fontsize=8)
+    ax.set_xlabel("u2(lbar)/lbar")
+    ax.set_ylabel("p = P/(k lbar)")
+    ax.set_title(f"q = {proto.q:.2f}, alpha = 12 deg (paper Fig. 3)", fontsize=9)
+    ax.grid(alpha=0.3)
+    for k, pk in enumerate(p_exp):
+        i = min(int(np.searchsorted(path.p, pk)), len(path.p) - 1)
+        eq = path.point(i)
+        X, Y = _to_drawing(eq.alpha, *draw_shape_xy(eq))
+        ax2.plot(X + 0.5 * k, Y, lw=1.5, color="C0")
+        ax2.text(0.5 * k, -0.7, "ABCDE"[k], fontsize=8)
+    ax2.set_aspect("equal")
+    ax2.set_axis_off()
+    fig.tight_layout()
+    name = os.path.join(out, "fig3_prototype_path.png")
+    fig.savefig(name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def draw_shape_xy(eq):
+    from .equilibrium import shape
+
+    th, x, y = shape(eq, np.linspace(-min(eq.lhat, 0.6), 1.0, 120))
+    return x, y
+
+
+def _fig4(out, q, tilts_deg, lhat):
+    from .equilibrium import branch_curves, loading_path
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.6))
+    for k, a_deg in enumerate(tilts_deg):
+        a = math.radians(a_deg)
+        color = ("C0", "C6", "C2")[k]
+        b = branch_curves(q, a, 500, lhat, stability=True)
+        for p_branch, om in ((b.p_low, b.omega2_low), (b.p_high, b.omega2_high)):
+            ok = np.isfinite(p_branch) & np.isfinite(om)
+            ys, yu = _split_by_stability(b.theta_l, np.where(ok, p_branch, np.nan), om > 0)
+            axes[0].plot(b.theta_l / math.pi, ys, color=color, **STABLE_STYLE)
+            axes[0].plot(b.theta_l / math.pi, yu, color=color, **UNSTABLE_STYLE)
+        path = loading_path(q, a, 500, lhat, stability=True)
+        for e in path.events:
+            if e.kind == "fold":
+                axes[0].plot(e.theta_l / math.pi, e.p, "o", mfc="none", color=color)
+        st = path.stable
+        for ax, u in ((axes[1], path.u2), (axes[2], path.u1)):
+            ys, yu = _split_by_stability(u, path.p, st)
+            ax.plot(u, ys, color=color, **STABLE_STYLE, label=f"alpha = {a_deg} deg")
+            ax.plot(u, yu, color=color, **UNSTABLE_STYLE)
+    axes[0].set_xlabel("theta_l / pi")
+    axes[0].set_ylabel("p")
+    axes[0].set_ylim(0, 2.0)
+    axes[0].set_xlim(0, 1)
+    axes[1].set_xlabel("u2(lbar)/lbar")
+    axes[2].set_xlabel("u1(lbar)/lbar")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    axes[1].set_ylim(0, 1.6)
+    axes[2].set_ylim(0, 1.6)
+    fig.suptitle(f"q = {q}: roots of the cubic and loading paths (paper Fig. 4); "
+                 "stable solid, unstable dashed", fontsize=9)
+    fig.tight_layout()
+    name = os.path.join(out, f"fig4_paths_q{q}.png")
+    fig.savefig(name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def _fig5(out):
+    from .equilibrium import restabilization_map
+
+    m = restabilization_map(np.linspace(0.005, 1.0, 100), np.radians(np.linspace(0, 89.9, 100)))
+    return plot_map(m, os.path.join(out, "fig5_restabilization_map.png"))
+
+
+def _fig6(out, lhat):
+    from .equilibrium import equilibrium_at_rotation
+    from .stability import determinant
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    states = []
+    for theta, style, lab in ((0.1 * math.pi, "r-", "theta_l = 0.1 pi (stable)"),
+                              (math.pi / 3, "b--", "theta_l = pi/3 (unstable)")):
+        # pi/3 lies past the fold of q = 0.7, alpha = 5.49 deg, on the far low root
+        states.append((equilibrium_at_rotation(0.7, math.radians(5.49), theta, "low", lhat),
+                       style, lab))
+    top = 1.1 * max(eq.omega2[2] for eq, _, _ in states)
+    w = np.linspace(-1.0, top, 3000)
+    for eq, style, lab in states:
+        h = determinant(eq.q, eq.alpha, eq.p, eq.l_eq, eq.exit_curvature, lhat, w)
+        ax.plot(w, np.sign(h) * np.log1p(np.abs(h)), style, lw=1.2,
+                label=f"{lab}, p = {eq.p:.3f}: omega^2 = " + ", ".join(f"{x:.3g}" for x in eq.omega2))
+        ax.plot(eq.omega2, np.zeros(3), "o", color=style[0], ms=4)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("omega^2 / Omega^2")
+    ax.set_ylabel("sign(h) ln(1 + |h|)")
+    ax.set_title(f"q = 0.7, alpha = 5.49 deg, lhat = {lhat} (paper Fig. 6)", fontsize=9)
+    ax.legend(fontsize=6, loc="lower left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    name = os.path.join(out, "fig6_det_h.png")
+    fig.savefig(name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def _fig8(out, lhat):
+    from .equilibrium import loading_path
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharey=True)
+    for a_deg, color in ((9.0, "#e377c2"), (20.0, "#1f77b4")):
+        path = loading_path(0.45, math.radians(a_deg), 500, lhat, stability=True)
+        for ax, u in ((axes[0], path.u2), (axes[1], path.l_eq)):
+            ys, yu = _split_by_stability(u, path.p, path.stable)
+            ax.plot(u, ys, color=color, **STABLE_STYLE, label=f"alpha = {a_deg:g} deg")
+            ax.plot(u, yu, color=color, **UNSTABLE_STYLE)
+    axes[0].set_xlabel("u2(lbar)/lbar")
+    axes[1].set_xlabel("l_eq/lbar")
+    axes[0].set_ylabel("p")
+    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("q = 0.45: deflection and insertion (paper Fig. 8, theory)", fontsize=9)
+    fig.tight_layout()
+    name = os.path.join(out, "fig8_q0.45_paths.png")
+    fig.savefig(name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def paper_figures(out_dir: str, lhat: float = 0.5) -> list[str]:
+    """Write every theory figure of the paper into ``out_dir``; returns the file names."""
+    from .validation import check_real
+
+    lhat = check_real("lhat", lhat, 0.0)
+    os.makedirs(out_dir, exist_ok=True)
+    return [
+        _fig2(out_dir, lhat),
+        _fig3(out_dir, lhat),
+        _fig4(out_dir, 0.3, (20.0, 26.78, 40.0), lhat),
+        _fig4(out_dir, 0.7, (3.0, 5.49, 11.0), lhat),
+        _fig5(out_dir),
+        _fig6(out_dir, lhat),
+        _fig8(out_dir, lhat),
+    ]
