@@ -1,6 +1,10 @@
 import os
 import pathlib
 
+# Small dense eigenproblems (the spectral stability method, the model's linearization) run
+# ~5x slower with OpenBLAS's default threading on 2 shared cores than on one thread.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import pytest
 
 DATA = pathlib.Path(__file__).parent / "data"
