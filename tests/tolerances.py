@@ -20,6 +20,26 @@ PAPER_Q_AT_PEAK = 0.02
 STABILITY_METHODS_REL = 1e-6
 #: p -> 0 limits (cantilever beta^4, axial spring-mass), relative, at a small load.
 STABILITY_LIMIT_REL = 1e-6
+#: a root near zero (close to a fold) is compared relative to max(|root|, this * |omega_2^2|).
+STABILITY_ROOT_FLOOR = 1e-3
+#: tip rotation [rad] where omega_1^2 crosses zero against the extremum of p(theta_l).
+STABILITY_FOLD_THETA_RAD = 1e-7
+#: load p where the straight rod's omega_1^2 crosses zero against p (1 - p)^2 = 4 / (27 q)
+#: (lowest_omega2 is accurate to ~1e-7 of the spring-mass scale; d omega_1^2 / dp is of that
+#: scale over p_cr, so p_zero is good to ~1e-7 p_cr).
+STABILITY_BIFURCATION_P = 1e-7
+#: small outside length (L <= 0.015): omega_j^2 L^4 / beta_j^4 against the first-order
+#: Rayleigh correction 1 - c_j P cos(alpha) L^2 (the neglected terms are O((P L^2)^2)), and
+#: omega_1^2 (1 + lhat) against the quasi-static axial stiffness from the closed form.
+STABILITY_SMALL_L_REL = 1e-6
+#: omega_1^2 at theta_l = 1e-8 on the root arriving at full insertion, relative to the
+#: spring-mass limit k / (1 + lhat) (the gap closes like sqrt(theta_l): ~1e-4 there).
+STABILITY_FULL_INSERTION_GAP = 1e-3
+#: the close-roots case: the axial and first bending roots split by about 1e-5 relative;
+#: both methods must find them at least MIN apart (a merged pair would be 0) and at most MAX
+#: (the case must be a close one).
+STABILITY_CLOSE_SPLIT_MIN = 1e-6
+STABILITY_CLOSE_SPLIT_MAX = 1e-3
 
 # --- oracle: paths and maps (issue 2) ----------------------------------------------------
 #: every path point is an equilibrium: |lambda (1 - l_eq) - (K - F)| relative to K - F.
@@ -30,3 +50,92 @@ FULL_INSERTION_ABS = 1e-12
 ELLIPTIC_REL = 1e-13
 #: largest deflection at alpha_max as the limit of restabilizing paths from below.
 MAX_DEFLECTION_LIMIT = 1e-5
+
+# --- environments (issue 4) --------------------------------------------------------------
+#: quasi-static continuation: every state is a root of the closed-form residual (relative to
+#: K - F) and is the oracle's first equilibrium (tip rotation, rad).
+QS_RESIDUAL_REL = 1e-9
+QS_THETA_VS_ORACLE = 1e-8
+#: a snap is detected within one schedule step of the oracle's snap load (the schedule step
+#: itself is the resolution); the rotation after it is the far root at the detected load.
+QS_SNAP_THETA = 1e-8
+#: a slow damped ramp (p from 0 to p_goal over 160 T0) follows the oracle path: the dynamic
+#: lag of the axial mode is p_dot cos(alpha) / omega_axial ~ 2.6e-3 lbar (measured 5.1e-3 at
+#: twice the rate); 5e-3 catches a wrong branch or a missing configurational force
+#: (deflections there reach 0.1 lbar).
+ENV_SLOW_RAMP_VS_PATH = 5e-3
+#: Track, open-loop oracle schedule: mean |u2 - u_ref| / A at a slow reference (40 T0) must be
+#: below this, and at a fast one (5 T0, near the rod's own periods) at least this factor
+#: larger (measured: 7e-4 and 0.2 with the modal model).
+TRACK_SLOW_MAX = 0.01
+TRACK_FAST_OVER_SLOW = 10.0
+#: quasistatic Track with the open-loop schedule: exact up to the inversion's bisection.
+TRACK_QS_EXACT = 1e-6
+
+# --- dynamic model (issue 3) -------------------------------------------------------------
+#: statics: tip error [lbar] of the N = 16 equilibrium against the closed form (issue bound;
+#: measured ~1e-15 at q = 0.3, alpha = 20 deg).
+MODEL_STATICS_TIP_N16 = 1e-6
+#: statics, the stated rate: the tip error falls at least this factor for every two added
+#: modes (integrated-Legendre modes, spectral convergence; measured factors 10^2..10^4)
+#: until it reaches MODEL_STATICS_FLOOR.
+MODEL_STATICS_RATE_PER_TWO_MODES = 10.0
+MODEL_STATICS_FLOOR = 1e-12
+#: k l_in + F_c - P cos(alpha) in units of k lbar in the N = 24 discrete equilibria, F_c
+#: from the model's own exit moment (issue bound; measured <= 1.4e-11; the exit curvature
+#: converges slower than the tip: 1e-7 at N = 16 for a loop-like theta_l + alpha = 2.8 rad).
+MODEL_AXIAL_BALANCE = 1e-8
+#: finite-difference checks of the model's derivatives (gradient, Hessian, Christoffel
+#: terms of the mass matrix; central differences with step 1e-6: error ~1e-10 of the scale).
+MODEL_FD_REL = 1e-7
+#: exact identities of the discrete equations evaluated in floating point (residual linear
+#: in the acceleration with slope M; T = u.M.u/2; Lagrange's energy rate).
+MODEL_IDENTITY = 1e-12
+#: dE/dt along the equations by central differences of the energy (step 1e-6).
+MODEL_ENERGY_RATE = 1e-7
+#: three lowest omega^2 of the N = 16 linearization against the oracle's shooting method,
+#: relative (issue bound; the shooting is accurate to ~1e-7, measured agreement ~5e-8).
+MODEL_FREQ_REL = 1e-4
+#: slow damped ramps along the oracle's loading path, u2 and l_in [lbar] (issue bound;
+#: measured 1e-4..3e-4: the quasi-static lag c v / omega_1^2 of the ramp used).
+MODEL_SLOW_RAMP = 1e-3
+#: relative energy drift over 100 fundamental periods at constant load without damping:
+#: reference integrator (DOP853, rtol 1e-9; measured ~4e-12) and env integrator at its
+#: defaults (measured ~1e-7), both relative to |E(0)| (issue bounds).
+MODEL_DRIFT_REFERENCE = 1e-8
+MODEL_DRIFT_ENV = 1e-4
+#: exact limits: the straight rod's axial frequency (relative; the discrete model is exact
+#: there up to round-off) and the cantilever's beta L = 1.8751, 4.6941 (relative, N = 16;
+#: beta is known to 1e-8, Ritz error ~1e-12) (issue bounds).
+MODEL_AXIAL_FREQ_REL = 1e-6
+MODEL_CANTILEVER_REL = 1e-4
+#: the straight perfect rod: p where omega_1^2 of the discrete model vanishes against the
+#: closed-form bifurcation p (1 - p)^2 = 4 / (27 q) (the straight rod's Ritz buckling load
+#: is exact to ~1e-12 at N = 16).
+MODEL_BIFURCATION_P = 1e-8
+#: the dynamic buckling of the seeded perfect rod (q = 1.2, slow ramp) sets in after p_b and
+#: within this load increment of it (a slow passage through a bifurcation is delayed by
+#: ~ (rate log(1/imperfection))^(2/3): measured 0.03 for the ramp used).
+MODEL_BUCKLING_DELAY_P = 0.06
+#: a straight rod stays straight: |a| and |u2| exactly zero up to round-off.
+MODEL_STRAIGHT_ABS = 1e-12
+#: the straight rod's axial motion against the spring-mass solution p (1 - cos w t) [lbar]
+#: (env integrator, dt = 0.025: Gauss-2's phase error w t (h w)^4 / 720 times the amplitude
+#: 0.4 is 2.6e-7 after 17 periods; measured 2.8e-6 at dt = 0.05).
+MODEL_AXIAL_MOTION = 1e-6
+#: the FE reference trajectories (tests/data/README.md), t <= 5, per column l_in / x_tip /
+#: y_tip [lbar]: the FE accuracy stated there plus 5e-5 for our converged model
+#: (step: FE 5e-5 / 1e-4 / 2e-4, measured 3.4e-5 / 9.0e-5 / 1.5e-4; ramp: FE 3e-5 / 3e-5 /
+#: 7e-5, measured 1.5e-5 / 1.4e-5 / 2.1e-5).
+MODEL_FE_STEP = (1e-4, 1.5e-4, 2.5e-4)
+MODEL_FE_RAMP = (8e-5, 8e-5, 1.2e-4)
+#: the env integrator at tight settings against scipy's DOP853 on the same equations
+#: (both converged; measured ~1e-9).
+MODEL_GAUSS_VS_IVP = 1e-7
+#: the env integrator at its defaults on the standard scene (q = 0.3, alpha = 20 deg,
+#: lhat = 0.5, c = 0.05, p 0 -> 0.9 over 20 T0, dt = 0.05) against the converged model, tip
+#: [lbar] (issue bound; measured 3.2e-4 at N = 4).
+MODEL_ENV_STANDARD_TIP = 1e-3
+#: power-balance error of damped / turning-load runs (trapezoidal rule on dt = 0.01 grids:
+#: ~ dt^2 x rates; measured ~1e-6).
+MODEL_POWER_BALANCE = 1e-4
