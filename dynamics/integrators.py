@@ -1,0 +1,529 @@
+r"""Fixed-step integrator of the Ritz model for the environments (numba).
+
+One env step ``step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work) -> status``
+advances one rod by ``dt`` [T0] in place, with the load ``p`` and the tilt ``alpha`` [rad]
+interpolated linearly from ``(p0, alpha0)`` at the start of the step to ``(p1, alpha1)`` at
+its end (the sleeve frame is not accelerated: turning ``alpha`` only turns the load).
+``step_batch`` runs the same kernel over a batch with ``numba.prange``; ``rollout`` runs it
+over a sequence of controls. Layouts of ``state``, ``params`` and ``work``: see
+:mod:`dynamics.model`. The state is the only memory: a step is a pure function of
+``(state, controls, params, dt, model)``; ``work`` is scratch.
+
+Scheme
+------
+The two-stage Gauss collocation method (implicit Runge-Kutta, order 4, A-stable) applied to
+``M(q) q_ddot = -[h(q, q_dot) + c M q_dot + grad V]``, written for the stage accelerations
+``Z_i`` (see :func:`dynamics.model.residual`):
+
+.. math::
+    Q_i = q_0 + c_i h\,u_0 + h^2 \sum_j (A^2)_{ij} Z_j,\quad
+    U_i = u_0 + h \sum_j A_{ij} Z_j,\quad \mathrm{res}(Q_i, U_i, Z_i) = 0,\\
+    q_1 = q_0 + h u_0 + h^2 \sum_j (b^T A)_j Z_j,\qquad u_1 = u_0 + h \sum_j b_j Z_j .
+
+It is solved by a simplified Newton iteration with the matrix
+``delta_ij M_0 + h A_ij c M_0 + h^2 (A^2)_ij K_0`` (``M_0`` the mass matrix, ``K_0`` the Hessian
+of the potential, both at the predicted midpoint ``q_0 + h u_0 / 2``), factored once per env
+step and again only when the substep changes, the outside part has shortened by 20 % or
+Newton has slowed down (5 sweeps). The stiff part of the problem (bending, ``K ~ 1/L``
+against ``M ~ L^3``) is linear in the modal amplitudes, so this matrix is nearly exact where
+it matters: the iteration contracts by ~5e-3 per sweep. It stops when the position-level
+correction ``h^2 |dZ|`` (or its geometric-series estimate ``theta/(1-theta) h^2 |dZ|``) is
+below ``h settings[SET_NEWTON_TOL]`` (default 2e-5 lbar per T0, 1e-6 lbar for a 0.05 T0
+step; a tolerance per unit time, so that the iteration error accumulated over a run does
+not grow with the number of substeps): two to three sweeps. Gauss methods
+are symplectic for a constant mass matrix; with ``M(q)`` in these coordinates they are not
+exactly, and the measured energy drift is what docs/dynamics.md reports.
+
+Substeps: the bending frequencies grow like ``N^2 / L^2`` (``L = 1 - l_in``), and the lowest
+one, the ringing of the short cantilever, like ``3.5 / L^2``. The substep is
+``h = dt / ceil(dt / (sigma L^2))`` (``sigma = settings[SET_SUBSTEP_SCALE]``, default 0.3), so
+that ``h omega_1 <= 3.5 sigma`` stays bounded as the outside part shortens, whatever ``N``
+is; the higher modes are integrated stably (A-stability) but not resolved. ``h`` is reduced
+inside an env step when ``sigma L^2`` falls below ``h / 1.25``, and halved (up to
+``SET_MAX_HALVINGS`` times in one env step) when Newton fails.
+
+Events and failures (``STATUS_*``; messages in :data:`STATUS_MESSAGES`): the step stops at
+the first substep that ends with ``1 - l_in <= SET_MIN_OUTSIDE`` (full insertion) or
+``l_in <= -lhat`` (ejection); the state is left there and ``work[INFO_TIME]`` says how far the
+step got. A failed solve, or a non-finite result (divergence), restores the state to the
+start of the step, so the state never holds NaN. A kinetic energy above
+``SET_ENERGY_LIMIT x (1 + k_hat (1 + lhat)^2 + P_hat (2 + lhat))`` at the start of a step (more
+than the spring and the load could ever supply) is a divergence too. Invalid inputs
+(``dt <= 0``, non-finite controls, ``alpha`` outside [0, pi/2), bad parameters, wrong shapes)
+return ``STATUS_INVALID_INPUT`` without touching the state; :func:`advance` is the Python entry
+point that raises ``ValueError`` instead.
+
+Diagnostics of the last step are in ``work[:8]``: ``INFO_TIME`` (time advanced),
+``INFO_SUBSTEPS``, ``INFO_NEWTON`` (Newton sweeps), ``INFO_HALVINGS``, ``INFO_JACOBIANS``
+(matrix builds), ``INFO_SUBSTEP`` (last ``h``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from . import model as _m
+from .model import (N_PARAMS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SET_MAX_NEWTON,
+                    SET_MAX_SUBSTEPS, SET_MIN_OUTSIDE, SET_NEWTON_TOL, SET_SUBSTEP_SCALE,
+                    _NODE_ROWS, _lu_factor, _lu_solve, mass_and_stiffness, residual)
+from .validation import check_real
+
+__all__ = [
+    "step_rod", "step_batch", "rollout", "advance", "STATUS_MESSAGES", "STATUS_OK",
+    "STATUS_FULLY_INSERTED", "STATUS_EJECTED", "STATUS_DIVERGED", "STATUS_SOLVE_FAILED",
+    "STATUS_INVALID_INPUT", "INFO_TIME", "INFO_SUBSTEPS", "INFO_NEWTON", "INFO_HALVINGS",
+    "INFO_JACOBIANS", "INFO_SUBSTEP", "status_message",
+]
+
+STATUS_OK = 0
+STATUS_FULLY_INSERTED = 1
+STATUS_EJECTED = 2
+STATUS_DIVERGED = 3
+STATUS_SOLVE_FAILED = 4
+STATUS_INVALID_INPUT = 5
+
+#: Messages of the status codes (as scipy's solve_ivp).
+STATUS_MESSAGES = {
+    STATUS_OK: "The step was completed.",
+    STATUS_FULLY_INSERTED: "Full insertion: the outside length fell below the threshold "
+                           "(settings[SET_MIN_OUTSIDE]); the step stopped there.",
+    STATUS_EJECTED: "Ejection: the inner end of the rod reached the sleeve exit "
+                    "(l_in <= -lhat); the step stopped there.",
+    STATUS_DIVERGED: "Divergence: non-finite state or kinetic energy beyond the limit "
+                     "(settings[SET_ENERGY_LIMIT] x energy scale); the state was restored to "
+                     "the start of the step.",
+    STATUS_SOLVE_FAILED: "The implicit solve failed (Newton did not converge after the "
+                         "allowed substep halvings); the state was restored to the start "
+                         "of the step.",
+    STATUS_INVALID_INPUT: "Invalid input (dt <= 0, non-finite control or state, alpha "
+                          "outside [0, pi/2), bad parameters or shapes); nothing was done.",
+}
+
+
+def status_message(status: int) -> str:
+    """The message of a status code."""
+    return STATUS_MESSAGES.get(int(status), f"Unknown status {status}.")
+
+
+INFO_TIME = 0
+INFO_SUBSTEPS = 1
+INFO_NEWTON = 2
+INFO_HALVINGS = 3
+INFO_JACOBIANS = 4
+INFO_SUBSTEP = 5
+
+_SQ3 = math.sqrt(3.0)
+_C1 = 0.5 - _SQ3 / 6.0
+_C2 = 0.5 + _SQ3 / 6.0
+_A11 = 0.25
+_A12 = 0.25 - _SQ3 / 6.0
+_A21 = 0.25 + _SQ3 / 6.0
+_A22 = 0.25
+# A^2
+_B11 = _A11 * _A11 + _A12 * _A21
+_B12 = _A11 * _A12 + _A12 * _A22
+_B21 = _A21 * _A11 + _A22 * _A21
+_B22 = _A21 * _A12 + _A22 * _A22
+# b^T A
+_BA1 = 0.5 * (_A11 + _A21)
+_BA2 = 0.5 * (_A12 + _A22)
+# predictor: linear extrapolation of the stage accelerations to the next step's stages
+_E11 = 1.0 - (1.0 + _C1 - _C1) / (_C2 - _C1)
+_E12 = (1.0 + _C1 - _C1) / (_C2 - _C1)
+_E21 = 1.0 - (1.0 + _C2 - _C1) / (_C2 - _C1)
+_E22 = (1.0 + _C2 - _C1) / (_C2 - _C1)
+
+
+@numba.njit(cache=True)
+def _build_newton(q0, u0, h, P, alpha, params, model, work, M0, K0, E, piv, qm):
+    """Newton matrix of the two Gauss stages, factored in place; ``M0``, ``K0`` at the
+    predicted midpoint ``q0 + h u0 / 2`` (scratch ``qm``). False if singular."""
+    n = q0.shape[0]
+    c = params[2]
+    for i in range(n):
+        qm[i] = q0[i] + 0.5 * h * u0[i]
+    if not (qm[0] < 1.0):
+        for i in range(n):
+            qm[i] = q0[i]
+    mass_and_stiffness(qm, P, alpha, params, model, work, M0, K0)
+    h2 = h * h
+    for i in range(n):
+        for j in range(n):
+            m = M0[i, j]
+            kk = K0[i, j]
+            cm = c * m
+            E[i, j] = m + h * _A11 * cm + h2 * _B11 * kk
+            E[i, n + j] = h * _A12 * cm + h2 * _B12 * kk
+            E[n + i, j] = h * _A21 * cm + h2 * _B21 * kk
+            E[n + i, n + j] = m + h * _A22 * cm + h2 * _B22 * kk
+    return _lu_factor(E, piv)
+
+
+@numba.njit(cache=True)
+def _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h):
+    work[INFO_TIME] = t
+    work[INFO_SUBSTEPS] = n_sub
+    work[INFO_NEWTON] = n_newton
+    work[INFO_HALVINGS] = n_rej
+    work[INFO_JACOBIANS] = n_jac
+    work[INFO_SUBSTEP] = h
+
+
+@numba.njit(cache=True)
+def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
+    """Advance one rod by one env step, in place. Returns a ``STATUS_*`` code.
+
+    Parameters
+    ----------
+    state : (2 (N + 1),) float64
+        Packed state ``[l_in, a_1..a_N, l_in_dot, a_dot_1..a_dot_N]``, updated in place.
+    p0, p1 : float
+        Load ``p = P/(k lbar)`` at the start and the end of the step (linear in between).
+    alpha0, alpha1 : float
+        Tilt [rad] at the start and the end of the step, in [0, pi/2). The sleeve frame is
+        not accelerated: a change of ``alpha`` only turns the load.
+    params : (3,) float64
+        ``[k_hat, lhat, c]`` (:func:`dynamics.model.make_params`).
+    dt : float
+        Env step [T0], > 0.
+    model : RodModel
+    work : (>= work_size(model),) float64
+        Scratch memory; ``work[:8]`` receives the diagnostics ``INFO_*``.
+    """
+    n = state.shape[0] // 2
+    N = n - 1
+    G = model.xi.shape[0]
+    for i in range(8):
+        work[i] = 0.0
+    # ---- input checks (never NaN, never a hang)
+    if (state.shape[0] != 2 * n or N != model.phi.shape[0] or params.shape[0] < N_PARAMS
+            or work.shape[0] < _m._work_size(N, G)):
+        return STATUS_INVALID_INPUT
+    if not (dt > 0.0 and math.isfinite(dt) and math.isfinite(p0) and math.isfinite(p1)):
+        return STATUS_INVALID_INPUT
+    if not (alpha0 >= 0.0 and alpha0 < 0.5 * math.pi and alpha1 >= 0.0
+            and alpha1 < 0.5 * math.pi):
+        return STATUS_INVALID_INPUT
+    k = params[0]
+    lhat = params[1]
+    c = params[2]
+    if not (k > 0.0 and math.isfinite(k) and lhat >= 0.0 and math.isfinite(lhat)
+            and c >= 0.0 and math.isfinite(c)):
+        return STATUS_INVALID_INPUT
+    for i in range(2 * n):
+        if not math.isfinite(state[i]):
+            return STATUS_INVALID_INPUT
+    st = model.settings
+    sigma = st[SET_SUBSTEP_SCALE]
+    lmin = st[SET_MIN_OUTSIDE]
+    tol = st[SET_NEWTON_TOL]
+    max_newton = int(st[SET_MAX_NEWTON])
+    max_sub = int(st[SET_MAX_SUBSTEPS])
+    max_rej = int(st[SET_MAX_HALVINGS])
+    if state[0] <= -lhat:
+        return STATUS_EJECTED
+    if 1.0 - state[0] <= lmin:
+        return STATUS_FULLY_INSERTED
+
+    # ---- work layout
+    base = 8 + _NODE_ROWS * G + 2 * N * G
+    m2 = 2 * n
+    M0 = work[base:base + n * n].reshape((n, n))
+    base += n * n
+    K0 = work[base:base + n * n].reshape((n, n))
+    base += n * n
+    E = work[base:base + m2 * m2].reshape((m2, m2))
+    base += m2 * m2
+    piv = work[base:base + m2]
+    base += m2
+    q0 = work[base:base + n]
+    u0 = work[base + n:base + 2 * n]
+    base += 2 * n
+    Q = work[base:base + m2].reshape((2, n))
+    base += m2
+    U = work[base:base + m2].reshape((2, n))
+    base += m2
+    Z = work[base:base + m2].reshape((2, n))
+    base += m2
+    F = work[base:base + m2]
+    base += m2
+    backup = work[base:base + m2]
+    base += m2
+    qm = work[base:base + n]
+    base += n
+    q1 = work[base:base + n]
+    u1 = work[base + n:base + 2 * n]
+
+    for i in range(n):
+        q0[i] = state[i]
+        u0[i] = state[n + i]
+        backup[i] = state[i]
+        backup[n + i] = state[n + i]
+
+    pmax = max(abs(p0), abs(p1)) * k
+    escale = 1.0 + k * (1.0 + lhat) ** 2 + pmax * (2.0 + lhat)
+    h_min = dt / max_sub
+
+    t = 0.0
+    L = 1.0 - q0[0]
+    nleft = int(math.ceil(dt / (sigma * L * L) - 1e-12))
+    nleft = min(max(nleft, 1), max_sub)
+    h = dt / nleft
+    L_ref = L
+    need_jac = True
+    have_pred = False
+    n_rej = 0
+    n_sub = 0
+    n_newton = 0
+    n_jac = 0
+    iters = 0
+    while nleft > 0:
+        h2 = h * h
+        if need_jac:
+            tm = (t + 0.5 * h) / dt
+            ok = _build_newton(q0, u0, h, k * (p0 + (p1 - p0) * tm),
+                               alpha0 + (alpha1 - alpha0) * tm, params, model, work,
+                               M0, K0, E, piv, qm)
+            n_jac += 1
+            need_jac = False
+            L_ref = 1.0 - q0[0]
+            if not ok:
+                for i in range(2 * n):
+                    state[i] = backup[i]
+                _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+                return STATUS_SOLVE_FAILED
+            if n_jac == 1:
+                # divergence check on the kinetic energy u^T M u / 2 (M at the midpoint)
+                kin = 0.0
+                for i in range(n):
+                    for j in range(n):
+                        kin += u0[i] * M0[i, j] * u0[j]
+                if not (0.5 * kin <= st[SET_ENERGY_LIMIT] * escale):
+                    _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+                    return STATUS_DIVERGED
+        if not have_pred:
+            for i in range(n):
+                Z[0, i] = 0.0
+                Z[1, i] = 0.0
+        # ---- simplified Newton on the stage accelerations
+        converged = False
+        err_prev = 1e300
+        iters = 0
+        for it in range(max_newton):
+            iters = it + 1
+            bad = False
+            for s in range(2):
+                if s == 0:
+                    cs = _C1
+                    b1 = _B11
+                    b2 = _B12
+                    a1 = _A11
+                    a2 = _A12
+                else:
+                    cs = _C2
+                    b1 = _B21
+                    b2 = _B22
+                    a1 = _A21
+                    a2 = _A22
+                for i in range(n):
+                    Q[s, i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
+                    U[s, i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
+                if not (Q[s, 0] < 1.0 - 0.25 * lmin):
+                    bad = True
+                    break
+                ts = (t + cs * h) / dt
+                residual(Q[s], U[s], Z[s], k * (p0 + (p1 - p0) * ts),
+                         alpha0 + (alpha1 - alpha0) * ts, params, model, work,
+                         F[s * n:(s + 1) * n])
+            if bad:
+                break
+            for i in range(m2):
+                F[i] = -F[i]
+            _lu_solve(E, piv, F)
+            err = 0.0
+            zmax = 0.0
+            for i in range(n):
+                Z[0, i] += F[i]
+                Z[1, i] += F[n + i]
+                d = max(abs(F[i]), abs(F[n + i]))
+                if not (d < 1e300):    # NaN or inf
+                    bad = True
+                err = max(err, d)
+                zmax = max(zmax, abs(Z[0, i]), abs(Z[1, i]))
+            if bad:
+                break
+            err *= h2
+            # tolerance per unit of simulated time, with a floor at round-off
+            tol_h = max(tol * h, 1e-14 * h2 * (1.0 + zmax))
+            if err <= tol_h:
+                converged = True
+                break
+            if it >= 1:
+                theta = err / err_prev
+                if theta >= 0.9:
+                    break
+                if theta / (1.0 - theta) * err <= tol_h:
+                    converged = True
+                    break
+            err_prev = err
+        n_newton += iters
+        if not converged:
+            if n_rej < max_rej and h > h_min:
+                n_rej += 1
+                h = max(0.5 * h, h_min)
+                nleft = int(math.ceil((dt - t) / h - 1e-12))
+                h = (dt - t) / nleft
+                need_jac = True
+                have_pred = False
+                continue
+            for i in range(2 * n):
+                state[i] = backup[i]
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            return STATUS_SOLVE_FAILED
+        # ---- the new point
+        for i in range(n):
+            q1[i] = q0[i] + h * u0[i] + h2 * (_BA1 * Z[0, i] + _BA2 * Z[1, i])
+            u1[i] = u0[i] + 0.5 * h * (Z[0, i] + Z[1, i])
+        # ---- accept
+        for i in range(n):
+            q0[i] = q1[i]
+            u0[i] = u1[i]
+        nleft -= 1
+        n_sub += 1
+        if nleft == 0:
+            t = dt
+        else:
+            t += h
+        status = STATUS_OK
+        finite = True
+        for i in range(n):
+            if not (math.isfinite(q0[i]) and math.isfinite(u0[i])):
+                finite = False
+        if not finite:
+            status = STATUS_DIVERGED
+        elif q0[0] <= -lhat:
+            status = STATUS_EJECTED
+        elif 1.0 - q0[0] <= lmin:
+            status = STATUS_FULLY_INSERTED
+        if status == STATUS_DIVERGED:
+            for i in range(2 * n):
+                state[i] = backup[i]
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            return status
+        if status != STATUS_OK or nleft == 0:
+            for i in range(n):
+                state[i] = q0[i]
+                state[n + i] = u0[i]
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            return status
+        # ---- predictor for the next substep: the stage accelerations' line, extrapolated
+        for i in range(n):
+            z1 = Z[0, i]
+            z2 = Z[1, i]
+            Z[0, i] = _E11 * z1 + _E12 * z2
+            Z[1, i] = _E21 * z1 + _E22 * z2
+        have_pred = True
+        # ---- substep control
+        L = 1.0 - q0[0]
+        h_target = sigma * L * L
+        remaining = dt - t
+        if h > 1.25 * h_target:
+            nn = int(math.ceil(remaining / max(h_target, h_min) - 1e-12))
+            nn = max(nn, 1)
+            if nn != nleft:
+                h = remaining / nn
+                nleft = nn
+                need_jac = True
+                have_pred = False
+        if iters >= 5 or L < 0.8 * L_ref:
+            need_jac = True
+    return STATUS_OK
+
+
+@numba.njit(cache=True, parallel=True)
+def step_batch(states, controls, params, dt, status_out, model, work):
+    """Advance a batch of rods by one env step with the single-rod kernel :func:`step_rod`.
+
+    Parameters
+    ----------
+    states : (B, 2 (N + 1)) float64, updated in place.
+    controls : (B, 4) float64
+        ``[p0, p1, alpha0, alpha1]`` per rod.
+    params : (B, 3) float64
+        ``[k_hat, lhat, c]`` per rod.
+    dt : float
+        Env step [T0].
+    status_out : (B,) int64 (or any integer dtype)
+        ``STATUS_*`` of each rod.
+    model : RodModel (shared by the batch)
+    work : (B, >= work_size) float64, one row per rod.
+    """
+    B = states.shape[0]
+    for b in numba.prange(B):
+        status_out[b] = step_rod(states[b], controls[b, 0], controls[b, 1], controls[b, 2],
+                                 controls[b, 3], params[b], dt, model, work[b])
+
+
+def advance(state, p0: float, p1: float, alpha0: float, alpha1: float, params, dt: float,
+            model, work=None) -> int:
+    """Python entry point of :func:`step_rod` with argument checks (``ValueError`` on bad
+    input: ``dt > 0``, finite ``p >= 0``, ``alpha`` in [0, pi/2), valid params and state).
+
+    ``state`` must be a float64 C-contiguous array; it is advanced in place. Returns the
+    status code (see :data:`STATUS_MESSAGES`).
+    """
+    dt = check_real("dt", dt, 0.0, low_open=True, unit="T0")
+    p0 = check_real("p0", p0, 0.0)
+    p1 = check_real("p1", p1, 0.0)
+    alpha0 = check_real("alpha0", alpha0, 0.0, 0.5 * math.pi, high_open=True, unit="rad")
+    alpha1 = check_real("alpha1", alpha1, 0.0, 0.5 * math.pi, high_open=True, unit="rad")
+    prm = _m._check_params(params)
+    if not (isinstance(state, np.ndarray) and state.dtype == np.float64
+            and state.flags.c_contiguous):
+        raise ValueError("state must be a C-contiguous float64 numpy array (advanced in place)")
+    _m.check_state(model, state, prm[1])
+    if work is None:
+        work = _m.make_work(model)
+    return int(step_rod(state, p0, p1, alpha0, alpha1, prm, dt, model, work))
+
+
+@numba.njit(cache=True)
+def rollout(state, controls, params, dt, model, work, states_out, info_out):
+    """Advance one rod through ``K`` env steps with :func:`step_rod`, recording every state.
+
+    Parameters
+    ----------
+    state : (2 (N + 1),) float64, advanced in place (the last state reached).
+    controls : (K, 4) float64, ``[p0, p1, alpha0, alpha1]`` of each step.
+    params, dt, model, work : as :func:`step_rod`.
+    states_out : (K + 1, 2 (N + 1)) float64; row 0 is the initial state, row ``i + 1`` the
+        state after step ``i`` (rows after a stop are left untouched).
+    info_out : (3,) float64: ``[time advanced in the last step, total substeps, total
+        Newton sweeps]``.
+
+    Returns ``(status, steps)``: the status of the last step taken and the number of steps
+    taken (the run stops at the first step whose status is not ``STATUS_OK``).
+    """
+    K = controls.shape[0]
+    n2 = state.shape[0]
+    for j in range(n2):
+        states_out[0, j] = state[j]
+    info_out[0] = 0.0
+    info_out[1] = 0.0
+    info_out[2] = 0.0
+    for i in range(K):
+        st = step_rod(state, controls[i, 0], controls[i, 1], controls[i, 2], controls[i, 3],
+                      params, dt, model, work)
+        info_out[0] = work[INFO_TIME]
+        info_out[1] += work[INFO_SUBSTEPS]
+        info_out[2] += work[INFO_NEWTON]
+        if st == STATUS_INVALID_INPUT or st == STATUS_SOLVE_FAILED or st == STATUS_DIVERGED:
+            return st, i
+        for j in range(n2):
+            states_out[i + 1, j] = state[j]
+        if st != STATUS_OK:
+            return st, i + 1
+    return STATUS_OK, K

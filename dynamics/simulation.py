@@ -1,0 +1,453 @@
+r"""User-facing simulation of the rod-sleeve system: controls as functions of time, events.
+
+:func:`simulate` runs the Ritz model (:mod:`dynamics.model`) with either integrator:
+
+- ``method="env"``: the fixed-step two-stage Gauss integrator of the environments
+  (:func:`dynamics.integrators.step_rod`), one call per step ``dt``; the controls are sampled
+  at the step boundaries and interpolated linearly inside each step (exact for ramps whose
+  kinks fall on step boundaries).
+- ``method="reference"``: scipy's ``solve_ivp`` (``DOP853`` by default) on the same equations
+  ``q_ddot = -M(q)^{-1} res(q, q_dot, 0)`` (:func:`dynamics.model.acceleration`) at tight
+  tolerances, with the controls evaluated exactly at every right-hand-side call and the
+  integration restarted at the ``breakpoints`` (kinks of the controls). Full insertion and
+  ejection are terminal events located by ``solve_ivp``.
+
+Units: lengths in ``lbar``, time in ``T0``, the load ``p = P/(k lbar)``, the tilt in radians,
+energies in ``B/lbar``, the configurational force reported in units of ``k lbar`` (like ``p``,
+so that ``l_in + F_c = p cos(alpha)`` in equilibrium, as in :mod:`dynamics.equilibrium`).
+
+Assumption written down for users: the sleeve frame is **not accelerated**. A change of the
+tilt ``alpha(t)`` turns the direction of the dead load in the sleeve frame and nothing else:
+no inertial (Euler, centrifugal, Coriolis) forces of a rotating sleeve are included. This is
+the right model for a load whose line of action is turned slowly; for a sleeve that is
+physically rotated quickly it is an approximation.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import integrators as _ig
+from . import model as _m
+from .validation import check_choice, check_int, check_real
+
+__all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
+           "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE"]
+
+#: Status codes of a simulation (the same codes as :data:`dynamics.integrators.STATUS_MESSAGES`).
+STATUS_MESSAGES = {
+    0: "The end time was reached.",
+    1: "Stopped at full insertion (the outside length fell below the threshold).",
+    2: "Stopped at ejection (the inner end of the rod reached the sleeve exit).",
+    3: "Stopped: divergence (non-finite state or kinetic energy beyond the limit).",
+    4: "Stopped: the time integration failed (implicit solve or solve_ivp step failure).",
+}
+_EVENT_KINDS = {1: "fully_inserted", 2: "ejected", 3: "diverged", 4: "solve_failed"}
+
+#: Default number of modes for the env integrator and for the reference.
+DEFAULT_MODES_ENV = 3
+DEFAULT_MODES_REFERENCE = 12
+
+
+@dataclass(frozen=True)
+class SimulationEvent:
+    """An event that ended a simulation: ``kind`` in {"fully_inserted", "ejected",
+    "diverged", "solve_failed"}, time ``t`` [T0] and a message."""
+
+    kind: str
+    t: float
+    message: str
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A trajectory of the Ritz model.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Output times [T0] (the last one is the event time if an event stopped the run).
+    state : ndarray (K, 2 (N + 1))
+        Packed states (layout of :mod:`dynamics.model`).
+    p, alpha : ndarray (K,)
+        Load ``P/(k lbar)`` and tilt [rad] at the output times.
+    l_in, u1, u2, theta_tip : ndarray (K,)
+        Exit position, tip displacements ``x_tip - 1`` and ``y_tip`` [lbar], tip rotation [rad].
+    F_c : ndarray (K,)
+        Configurational force ``M(l_in+)^2 / (2B)`` in units of ``k lbar``.
+    exit_moment : ndarray (K,)
+        ``M(l_in+)`` [B/lbar].
+    kinetic, potential : ndarray (K,)
+        Kinetic and potential energy [B/lbar]; potential = bending + spring + the dead
+        load's potential ``P (x_tip cos alpha - y_tip sin alpha)``.
+    energy_drift : float
+        ``max |E(t) - E(0) - W(t)| / max(|E(0)|, E_ref)``, with ``W`` the work of the
+        time-varying load and of the damping integrated by the trapezoidal rule on the output
+        grid and ``E_ref`` the largest of ``|E|`` on the run: zero up to the integrator's
+        error at constant load without damping, and also limited by the trapezoidal rule
+        otherwise.
+    events : tuple of SimulationEvent
+    n_modes, method : int, str
+    wall_time : float
+        Seconds spent integrating.
+    steps, substeps, newton_sweeps : int
+        Env steps, Gauss substeps and Newton sweeps (``method="env"``); right-hand-side
+        evaluations in ``newton_sweeps`` for ``method="reference"``.
+    success, status, message
+        ``status`` as :data:`STATUS_MESSAGES`; ``success`` is False only for divergence or a
+        failed integration (events that end a scene are successes).
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    p: np.ndarray
+    alpha: np.ndarray
+    l_in: np.ndarray
+    u1: np.ndarray
+    u2: np.ndarray
+    theta_tip: np.ndarray
+    F_c: np.ndarray
+    exit_moment: np.ndarray
+    kinetic: np.ndarray
+    potential: np.ndarray
+    energy_drift: float
+    events: tuple
+    n_modes: int
+    method: str
+    wall_time: float
+    steps: int
+    substeps: int
+    newton_sweeps: int
+    success: bool
+    status: int
+    message: str
+    params: np.ndarray = field(repr=False, default=None)
+
+    def final_state(self) -> dict:
+        """The last output point as a plain dict (for JSON)."""
+        return {
+            "t": float(self.t[-1]), "p": float(self.p[-1]), "alpha": float(self.alpha[-1]),
+            "l_in": float(self.l_in[-1]), "u1": float(self.u1[-1]), "u2": float(self.u2[-1]),
+            "theta_tip": float(self.theta_tip[-1]), "F_c": float(self.F_c[-1]),
+            "kinetic": float(self.kinetic[-1]), "potential": float(self.potential[-1]),
+        }
+
+
+def ramp(p_final: float, ramp_time: float):
+    """``p(t) = p_final min(t / ramp_time, 1)``; ``ramp_time = 0`` is a step load at ``t = 0+``."""
+    p_final = check_real("p_final", p_final, 0.0)
+    ramp_time = check_real("ramp_time", ramp_time, 0.0, unit="T0")
+    if ramp_time == 0.0:
+        return lambda t: p_final
+    return lambda t: p_final * min(max(t, 0.0) / ramp_time, 1.0)
+
+
+def _control(name, value, low, high, high_open):
+    """A control as a function of time (a constant is checked here, a callable where used)."""
+    if callable(value):
+        return value
+    v = check_real(name, value, low, high, high_open=high_open)
+    return lambda t, v=v: v
+
+
+def _check_control_value(name, x, low, high, high_open, t):
+    try:
+        return check_real(name, x, low, high, high_open=high_open)
+    except ValueError as exc:
+        raise ValueError(f"{exc} (at t = {t:g} T0)") from None
+
+
+def _derived(model, params, states, p, alpha):
+    """Tip, F_c, energies of each packed state (K, 2n)."""
+    K = states.shape[0]
+    work = _m.make_work(model)
+    tip = np.empty(2)
+    en = np.empty(4)
+    out = {k: np.empty(K) for k in ("l_in", "u1", "u2", "theta_tip", "F_c", "exit_moment",
+                                     "kinetic", "potential", "load_x")}
+    k_hat = params[0]
+    for i in range(K):
+        s = states[i]
+        _m.tip_position(s, model, work, tip)
+        Pi = p[i] * k_hat
+        _m.energies(s, Pi, alpha[i], params, model, work, en)
+        mom = _m.exit_moment(s, model)
+        out["l_in"][i] = s[0]
+        out["u1"][i] = tip[0] - 1.0
+        out["u2"][i] = tip[1]
+        out["theta_tip"][i] = _m.tip_rotation(s, model)
+        out["exit_moment"][i] = mom
+        out["F_c"][i] = 0.5 * mom * mom / k_hat
+        out["kinetic"][i] = en[0]
+        out["potential"][i] = en[1] + en[2] + en[3]
+        # d V / d alpha / P  (for the work of a turning load)
+        out["load_x"][i] = -tip[0] * math.sin(alpha[i]) - tip[1] * math.cos(alpha[i])
+    return out
+
+
+def _energy_drift(t, p, alpha, k_hat, c, d):
+    """Power-balance error of a trajectory (see :class:`SimulationResult`)."""
+    E = d["kinetic"] + d["potential"]
+    if t.size < 2:
+        return 0.0
+    # dE/dt = dV/dP dP/dt + dV/dalpha dalpha/dt - 2 c T, V_load = P (x cos a - y sin a)
+    tipx = d["u1"] + 1.0
+    tipy = d["u2"]
+    vload = tipx * np.cos(alpha) - tipy * np.sin(alpha)
+    dP = np.diff(p) * k_hat
+    da = np.diff(alpha)
+    P = p * k_hat
+    dW = (0.5 * (vload[1:] + vload[:-1]) * dP
+          + 0.5 * (P[1:] * d["load_x"][1:] + P[:-1] * d["load_x"][:-1]) * da
+          - c * (d["kinetic"][1:] + d["kinetic"][:-1]) * np.diff(t))
+    W = np.concatenate([[0.0], np.cumsum(dW)])
+    ref = max(np.abs(E).max(), abs(E[0]), 1e-300)
+    return float(np.abs(E - E[0] - W).max() / ref)
+
+
+def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=0.0,
+             t_end: float, dt: float = 0.05, n_modes: int | None = None,
+             method: str = "env", n_quad: int | None = None, initial_state=None,
+             breakpoints=(), rtol: float = 1e-11, atol: float = 1e-12,
+             ivp_method: str = "DOP853", max_step: float | None = None,
+             settings: dict | None = None, progress: bool = False) -> SimulationResult:
+    """Simulate the rod pushed into the sleeve.
+
+    Parameters
+    ----------
+    q : float
+        Stiffness ratio ``16 k lbar^3 / (27 pi^2 B)``, > 0.
+    alpha : float or callable
+        Tilt [rad] in [0, pi/2), or a function ``alpha(t)`` of time [T0]. The sleeve frame is
+        not accelerated (see the module docstring).
+    lhat : float
+        Inside length ``lhat / lbar``, >= 0.
+    damping : float
+        ``c`` of the distributed viscous force ``-c v`` on every material point, >= 0, in
+        units of ``sqrt(gamma B) / lbar^2``.
+    p : float or callable
+        Load ``P / (k lbar)`` >= 0, or a function ``p(t)`` (see :func:`ramp`).
+    t_end : float
+        End time [T0], > 0.
+    dt : float
+        Env step (``method="env"``) or output interval (``method="reference"``) [T0], > 0.
+    n_modes : int, optional
+        ``N`` in [1, 64]; default 3 for "env", 12 for "reference".
+    method : {"env", "reference"}
+    n_quad : int, optional
+        Gauss nodes ``G`` (default of :func:`dynamics.model.make_model`).
+    initial_state : array, optional
+        Packed initial state; default the straight rod at rest, ``l_in = 0``.
+    breakpoints : sequence of float
+        Times where the controls have kinks (reference only: the integration restarts there).
+    rtol, atol, ivp_method, max_step
+        Options of ``solve_ivp`` (reference only); ``ivp_method`` in {"DOP853", "RK45",
+        "Radau", "BDF", "LSODA"}.
+    settings : dict, optional
+        Keyword arguments of :func:`dynamics.model.make_model` (substep scale, thresholds).
+    progress : bool
+        Show a tqdm progress bar.
+    """
+    q = check_real("q", q, 0.0, low_open=True)
+    lhat = check_real("lhat", lhat, 0.0)
+    damping = check_real("damping", damping, 0.0)
+    t_end = check_real("t_end", t_end, 0.0, low_open=True, unit="T0")
+    dt = check_real("dt", dt, 0.0, low_open=True, unit="T0")
+    method = check_choice("method", method, ("env", "reference"))
+    if n_modes is None:
+        n_modes = DEFAULT_MODES_ENV if method == "env" else DEFAULT_MODES_REFERENCE
+    n_modes = check_int("n_modes", n_modes, 1, _m.MAX_MODES)
+    pf = _control("p", p, 0.0, None, False)
+    af = _control("alpha", alpha, 0.0, 0.5 * math.pi, True)
+    half_pi = 0.5 * math.pi
+    _check_control_value("p", pf(0.0), 0.0, None, False, 0.0)
+    _check_control_value("alpha", af(0.0), 0.0, half_pi, True, 0.0)
+    bps = sorted(check_real("breakpoint", b, 0.0) for b in breakpoints)
+    model = _m.make_model(n_modes, n_quad, **(settings or {}))
+    params = _m.make_params(q, lhat, damping)
+    n = n_modes + 1
+    if initial_state is None:
+        y0 = np.zeros(2 * n)
+    else:
+        y0 = _m.check_state(model, initial_state, lhat).copy()
+    if method == "env":
+        return _simulate_env(model, params, pf, af, y0, t_end, dt, progress)
+    ivp_method = check_choice("ivp_method", ivp_method, ("DOP853", "RK45", "Radau", "BDF",
+                                                          "LSODA"))
+    rtol = check_real("rtol", rtol, 1e-14, 1e-2)
+    atol = check_real("atol", atol, 1e-16, 1e-2)
+    if max_step is not None:
+        max_step = check_real("max_step", max_step, 0.0, low_open=True, unit="T0")
+    return _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol,
+                               ivp_method, max_step, progress)
+
+
+def _grid(t_end, dt):
+    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    t = np.arange(n_steps + 1) * dt
+    t[-1] = t_end
+    return t
+
+
+def _finish(model, params, t, states, pf, af, status, event_t, method, wall, steps, subs,
+            sweeps):
+    p = np.array([pf(ti) for ti in t], dtype=float)
+    alpha = np.array([af(ti) for ti in t], dtype=float)
+    d = _derived(model, params, states, p, alpha)
+    drift = _energy_drift(t, p, alpha, params[0], params[2], d)
+    events = ()
+    if status != 0:
+        kind = _EVENT_KINDS[status]
+        events = (SimulationEvent(kind, float(event_t), STATUS_MESSAGES[status]),)
+    return SimulationResult(
+        t=t, state=states, p=p, alpha=alpha, l_in=d["l_in"], u1=d["u1"], u2=d["u2"],
+        theta_tip=d["theta_tip"], F_c=d["F_c"], exit_moment=d["exit_moment"],
+        kinetic=d["kinetic"], potential=d["potential"], energy_drift=drift, events=events,
+        n_modes=model.phi.shape[0], method=method, wall_time=wall, steps=steps,
+        substeps=subs, newton_sweeps=sweeps, success=status in (0, 1, 2), status=int(status),
+        message=STATUS_MESSAGES[status], params=params)
+
+
+def _progress(progress, total, desc):
+    if not progress:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc=desc, unit="step", leave=False)
+
+
+def _simulate_env(model, params, pf, af, y, t_end, dt, progress):
+    tgrid = _grid(t_end, dt)
+    K = tgrid.size
+    half_pi = 0.5 * math.pi
+    p = np.array([_check_control_value("p", pf(t), 0.0, None, False, t) for t in tgrid])
+    a = np.array([_check_control_value("alpha", af(t), 0.0, half_pi, True, t) for t in tgrid])
+    controls = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], a[:-1], a[1:]]))
+    states = np.empty((K, y.size))
+    work = _m.make_work(model)
+    info = np.zeros(3)
+    h = tgrid[1] - tgrid[0]
+    last_h = tgrid[-1] - tgrid[-2]
+    n_main = K - 1 if abs(last_h - h) < 1e-12 * max(h, 1.0) else K - 2
+    chunk = max(1, min(n_main, 2000)) if progress else max(n_main, 1)
+    bar = _progress(progress and n_main > chunk, K - 1, "simulate")
+    status, done, subs, sweeps = 0, 0, 0, 0
+    t0 = time.perf_counter()
+    while done < n_main and status == 0:
+        m_ = min(chunk, n_main - done)
+        st, k = _ig.rollout(y, controls[done:done + m_], params, h, model, work,
+                            states[done:done + m_ + 1], info)
+        subs += int(info[1])
+        sweeps += int(info[2])
+        done += k
+        status = int(st)
+        if bar is not None:
+            bar.update(k)
+    if status == 0 and n_main < K - 1:       # a shorter last step to land on t_end
+        st, k = _ig.rollout(y, controls[K - 2:K - 1], params, last_h, model, work,
+                            states[K - 2:K], info)
+        subs += int(info[1])
+        sweeps += int(info[2])
+        done += k
+        status = int(st)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    if status == _ig.STATUS_INVALID_INPUT:   # pragma: no cover - inputs are validated above
+        raise ValueError(_ig.STATUS_MESSAGES[status])
+    tgrid = tgrid[:done + 1].copy()
+    event_t = t_end
+    if status in (_ig.STATUS_FULLY_INSERTED, _ig.STATUS_EJECTED):
+        event_t = tgrid[done - 1] + info[0]
+        tgrid[done] = event_t
+    elif status != 0:
+        event_t = tgrid[done]
+    return _finish(model, params, tgrid, states[:done + 1], pf, af, status, event_t, "env",
+                   wall, done, subs, sweeps)
+
+
+def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, ivp_method,
+                        max_step, progress):
+    from scipy.integrate import solve_ivp
+
+    n2 = y0.size
+    work = _m.make_work(model)
+    out = np.empty(n2)
+    k_hat = params[0]
+    lhat = params[1]
+    lmin = model.settings[_m.SET_MIN_OUTSIDE]
+    nfev = [0]
+
+    class _Diverged(Exception):
+        pass
+
+    def rhs(t, y):
+        nfev[0] += 1
+        if not np.all(np.isfinite(y)) or y[0] >= 1.0:
+            raise _Diverged()
+        ok = _m.acceleration(y, pf(t) * k_hat, af(t), params, model, work, out)
+        if not ok or not np.all(np.isfinite(out)):
+            raise _Diverged()
+        return out.copy()
+
+    def ejected(t, y):
+        return y[0] + lhat
+    ejected.terminal = True
+    ejected.direction = -1
+
+    def inserted(t, y):
+        return (1.0 - y[0]) - lmin
+    inserted.terminal = True
+    inserted.direction = -1
+
+    tgrid = _grid(t_end, dt)
+    cuts = [0.0] + [b for b in bps if 0.0 < b < t_end] + [t_end]
+    ts = [np.array([0.0])]
+    ys = [y0[None, :].copy()]
+    status = 0
+    event_t = t_end
+    y = y0.copy()
+    bar = _progress(progress, len(cuts) - 1, "reference")
+    t0 = time.perf_counter()
+    kw = {} if max_step is None else {"max_step": max_step}
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        sel = tgrid[(tgrid > a) & (tgrid <= b)]
+        if sel.size == 0 or sel[-1] != b:
+            sel = np.append(sel, b)
+        try:
+            sol = solve_ivp(rhs, (a, b), y, method=ivp_method, t_eval=sel, rtol=rtol,
+                            atol=atol, events=(ejected, inserted), **kw)
+        except _Diverged:
+            status = 3
+            event_t = a
+            break
+        if sol.t.size:
+            ts.append(sol.t)
+            ys.append(sol.y.T)
+        if sol.status == 1:
+            if sol.t_events[0].size:
+                status, event_t, ye = 2, sol.t_events[0][0], sol.y_events[0][0]
+            else:
+                status, event_t, ye = 1, sol.t_events[1][0], sol.y_events[1][0]
+            ts.append(np.array([event_t]))
+            ys.append(ye[None, :])
+            break
+        if sol.status < 0:
+            status = 4
+            event_t = sol.t[-1] if sol.t.size else a
+            break
+        y = sol.y[:, -1].copy()
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    t = np.concatenate(ts)
+    states = np.concatenate(ys)
+    # drop duplicate times (an event on an output point)
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    return _finish(model, params, t[keep], states[keep], pf, af, status, event_t, "reference",
+                   wall, int(t.size - 1), 0, nfev[0])
