@@ -1,0 +1,696 @@
+r"""Compiled env step of every task and fidelity: controls, physics, oracle, reward, observation.
+
+One numba function advances one env by one control step (:func:`step_qs` for the quasistatic
+fidelity, :func:`step_dyn` for the Ritz model of :mod:`dynamics.integrators`); the batched
+versions (:func:`step_qs_batch`, :func:`step_dyn_batch`) run the same function over the rows
+of the batch with ``numba.prange``, so the single env and the vector env share every line of
+physics, reward and termination. No Gymnasium here; the Python layer is :mod:`envs.base`.
+
+Packed arrays (float64 unless said)
+-----------------------------------
+``cfg`` (NC,): the env's constants and the episode's scene, layout ``C_*`` (written by the
+Python layer at construction and reset; the episode part by :func:`reset_scene`).
+``est`` (NE,): the episode state, layout ``E_*``: time, controls, timers, the quasi-static
+state (8 entries from ``E_QS``, :mod:`dynamics.quasistatic`) and the model state (from
+``E_DYN``, :mod:`dynamics.model`).
+``tab`` (2, nA, nP): the oracle's tables on a uniform grid of tilt and load (grid in
+``cfg[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
+equilibrium, ``tab[1]`` the tip rotation of the first unstable equilibrium (the saddle that
+bounds its basin; ``inf`` where there is none).
+``bounds`` (2, NO): observation bounds; ``obs`` (NO,) float32; ``info`` (NI,): reward terms
+and diagnostics, layout ``I_*``.
+
+Outcomes (return value; ``OUTCOME_*``): 0 running, 1 success, and the failures 2 ejected,
+3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from dynamics import _closed_form as cf
+from dynamics import quasistatic as qs
+from dynamics.integrators import step_rod
+from dynamics.model import RodModel, energies, tip_position
+
+TASK_RESTABILIZE = 0
+TASK_TILT = 1
+TASK_TRACK = 2
+
+# ---- cfg layout (the env's constants and the episode's scene)
+_names_cfg = [
+    'TASK', 'DYNAMIC', 'DT', 'K', 'LHAT', 'DAMP', 'QSP0', 'QSP1', 'QSP2', 'DYP0', 'DYP1', 'DYP2',
+    'P_MAX', 'RATE_P', 'ALPHA_LO', 'ALPHA_HI', 'RATE_A', 'ALPHA_START', 'ALPHA_TARGET', 'P_GOAL',
+    'STRAIGHT_TOL', 'SETTLE_TOL', 'HOLD_TIME', 'VALIDITY_TOL', 'TILT_TOL', 'JUMP_DWELL',
+    'CONTROL_LOAD', 'LOAD_RATE_FIXED', 'LOAD_RAMP_TIME', 'LOAD_MARGIN', 'REF_AMP', 'REF_PERIOD',
+    'REF_AMP_FRACTION', 'U2_TRACK_MAX', 'THETA_TRACK_MAX', 'W_TIME', 'W_PROGRESS', 'W_DEVIATION',
+    'W_ACTION', 'W_TILT', 'W_TRACKING', 'W_SUCCESS', 'W_FAILURE', 'TAB_A0', 'TAB_DA', 'TAB_NA',
+    'TAB_P0', 'TAB_DP', 'TAB_NP'
+]
+C_TASK = 0
+C_DYNAMIC = 1
+C_DT = 2
+C_K = 3
+C_LHAT = 4
+C_DAMP = 5
+C_QSP0 = 6
+C_QSP1 = 7
+C_QSP2 = 8
+C_DYP0 = 9
+C_DYP1 = 10
+C_DYP2 = 11
+C_P_MAX = 12
+C_RATE_P = 13
+C_ALPHA_LO = 14
+C_ALPHA_HI = 15
+C_RATE_A = 16
+C_ALPHA_START = 17
+C_ALPHA_TARGET = 18
+C_P_GOAL = 19
+C_STRAIGHT_TOL = 20
+C_SETTLE_TOL = 21
+C_HOLD_TIME = 22
+C_VALIDITY_TOL = 23
+C_TILT_TOL = 24
+C_JUMP_DWELL = 25
+C_CONTROL_LOAD = 26
+C_LOAD_RATE_FIXED = 27
+C_LOAD_RAMP_TIME = 28
+C_LOAD_MARGIN = 29
+C_REF_AMP = 30
+C_REF_PERIOD = 31
+C_REF_AMP_FRACTION = 32
+C_U2_TRACK_MAX = 33
+C_THETA_TRACK_MAX = 34
+C_W_TIME = 35
+C_W_PROGRESS = 36
+C_W_DEVIATION = 37
+C_W_ACTION = 38
+C_W_TILT = 39
+C_W_TRACKING = 40
+C_W_SUCCESS = 41
+C_W_FAILURE = 42
+C_TAB_A0 = 43
+C_TAB_DA = 44
+C_TAB_NA = 45
+C_TAB_P0 = 46
+C_TAB_DP = 47
+C_TAB_NP = 48
+NC = len(_names_cfg)
+
+# ---- est layout (the episode state)
+_names_est = [
+    'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
+    'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3'
+]
+E_T = 0
+E_P = 1
+E_ALPHA = 2
+E_PRATE = 3
+E_ARATE = 4
+E_HOLD = 5
+E_DWELL = 6
+E_STEPS = 7
+E_OUTCOME = 8
+E_ERR_SUM = 9
+E_U2_ABS_MAX = 10
+E_SUCCESS_TIME = 11
+E_DELTA = 12
+E_SCR0 = 13
+E_SCR1 = 14
+E_SCR2 = 15
+E_SCR3 = 16
+E_QS = len(_names_est)
+E_DYN = E_QS + qs.QS_STATE_SIZE
+
+# ---- info layout (reward terms and diagnostics)
+_names_info = [
+    'REWARD', 'R_TIME', 'R_PROGRESS', 'R_DEVIATION', 'R_ACTION', 'R_TILT', 'R_TRACKING',
+    'R_SUCCESS', 'R_FAILURE', 'T', 'P', 'ALPHA', 'L_IN', 'U1', 'U2', 'THETA_TIP', 'L_EQ', 'U2_EQ',
+    'OMEGA2', 'DEVIATION', 'HOLD', 'SADDLE', 'U_REF', 'TRACK_ERR', 'MODEL_STATUS', 'SUCCESS_TIME',
+    'P_GOAL', 'U2_ABS_MAX', 'KINETIC'
+]
+I_REWARD = 0
+I_R_TIME = 1
+I_R_PROGRESS = 2
+I_R_DEVIATION = 3
+I_R_ACTION = 4
+I_R_TILT = 5
+I_R_TRACKING = 6
+I_R_SUCCESS = 7
+I_R_FAILURE = 8
+I_T = 9
+I_P = 10
+I_ALPHA = 11
+I_L_IN = 12
+I_U1 = 13
+I_U2 = 14
+I_THETA_TIP = 15
+I_L_EQ = 16
+I_U2_EQ = 17
+I_OMEGA2 = 18
+I_DEVIATION = 19
+I_HOLD = 20
+I_SADDLE = 21
+I_U_REF = 22
+I_TRACK_ERR = 23
+I_MODEL_STATUS = 24
+I_SUCCESS_TIME = 25
+I_P_GOAL = 26
+I_U2_ABS_MAX = 27
+I_KINETIC = 28
+NI = len(_names_info)
+_INFO_RENAME = {"REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
+                "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection"}
+#: ``info`` keys in layout order (``reward_<term>`` for the reward terms).
+INFO_KEYS = tuple("reward_" + n[2:].lower() if n.startswith("R_") else
+                  _INFO_RENAME.get(n, n.lower()) for n in _names_info)
+REWARD_TERMS = ("time", "progress", "deviation", "action", "tilt", "tracking", "success",
+                "failure")
+
+NO = 16  # observation length (meanings in the env docstrings)
+
+OUTCOME_RUNNING = 0
+OUTCOME_SUCCESS = 1
+OUTCOME_EJECTED = 2
+OUTCOME_JUMPED = 3
+OUTCOME_FULLY_INSERTED = 4
+OUTCOME_DIVERGED = 5
+OUTCOME_QS_INVALID = 6
+OUTCOME_INVALID = 7
+OUTCOME_NAMES = ("running", "success", "ejected", "jumped", "fully_inserted", "diverged",
+                 "quasistatic_invalid", "invalid_input")
+
+TWO_PI = 2.0 * math.pi
+
+
+# ============================================================================ oracle helpers
+@numba.njit(cache=True)
+def table_lookup(tab, which, cfg, alpha, p):
+    """Bilinear interpolation of ``tab[which]`` at ``(alpha, p)`` (clamped to the grid).
+
+    Where a corner is not finite (``tab[1]``: no saddle), the result is ``inf``.
+    """
+    na = int(cfg[C_TAB_NA])
+    npnt = int(cfg[C_TAB_NP])
+    if na > 1:
+        x = (alpha - cfg[C_TAB_A0]) / cfg[C_TAB_DA]
+        x = min(max(x, 0.0), na - 1.0)
+        i = min(int(x), na - 2)
+        fx = x - i
+    else:
+        i = 0
+        fx = 0.0
+    y = (p - cfg[C_TAB_P0]) / cfg[C_TAB_DP]
+    y = min(max(y, 0.0), npnt - 1.0)
+    j = min(int(y), npnt - 2)
+    fy = y - j
+    v00 = tab[which, i, j]
+    v01 = tab[which, i, j + 1]
+    if na > 1:
+        v10 = tab[which, i + 1, j]
+        v11 = tab[which, i + 1, j + 1]
+    else:
+        v10 = v00
+        v11 = v01
+    if not (math.isfinite(v00) and math.isfinite(v01) and math.isfinite(v10)
+            and math.isfinite(v11)):
+        return np.inf
+    return ((1 - fx) * ((1 - fy) * v00 + fy * v01) + fx * ((1 - fy) * v10 + fy * v11))
+
+
+@numba.njit(cache=True)
+def _high_u2(theta, alpha, k):
+    """Tip deflection on the high root at tip rotation ``theta`` (nan where it does not exist)."""
+    pl, ph = cf.branch_loads(theta, alpha, k)
+    if not math.isfinite(ph):
+        return np.nan, np.nan
+    return cf.tip_state(theta, alpha, k, ph)[2], ph
+
+
+@numba.njit(cache=True)
+def goal_load(alpha, k, straight_tol):
+    """The load on the restabilized (high) branch at which the tip deflection is
+    ``straight_tol`` [lbar]: beyond it, up to full insertion at ``1/cos(alpha)``, the
+    oracle's stable rod is straight to within ``straight_tol``. ``nan`` if not found."""
+    step = 0.002
+    a = 1e-9
+    ua, pa = _high_u2(a, alpha, k)
+    if not (ua < straight_tol):
+        return pa
+    b = a
+    for _ in range(800):
+        b = a + step
+        ub, pb = _high_u2(b, alpha, k)
+        if not math.isfinite(ub):
+            return np.nan
+        if ub >= straight_tol:
+            break
+        a = b
+        step *= 1.2
+    else:
+        return np.nan
+    for _ in range(80):
+        m = 0.5 * (a + b)
+        um, pm = _high_u2(m, alpha, k)
+        if um < straight_tol:
+            a = m
+        else:
+            b = m
+    return _high_u2(0.5 * (a + b), alpha, k)[1]
+
+
+@numba.njit(cache=True)
+def low_branch_extent(alpha, k):
+    """``(theta_end, u2_max)``: the low root's tip rotation where the tip deflection
+    ``u2`` stops growing (its maximum, or the fold with the high root), and that ``u2``.
+    On ``[0, theta_end]`` the map ``p -> u2`` of the loading path is increasing."""
+    n = 400
+    top = 0.5 * math.pi - alpha
+    best = 0.0
+    th_best = 0.0
+    for i in range(1, n + 1):
+        th = top * i / n
+        pl, ph = cf.branch_loads(th, alpha, k)
+        if not math.isfinite(pl):
+            break
+        u2 = cf.tip_state(th, alpha, k, pl)[2]
+        if u2 <= best:
+            break
+        best = u2
+        th_best = th
+    return th_best, best
+
+
+@numba.njit(cache=True)
+def open_loop_load(u_target, alpha, k, theta_end):
+    """The quasi-static load at which the loading path's tip deflection is ``u_target``
+    (0 <= u_target <= u2 at ``theta_end``): bisection in the tip rotation on the low root."""
+    if u_target <= 0.0:
+        return 0.0
+    a = 0.0
+    b = theta_end
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        pl, ph = cf.branch_loads(m, alpha, k)
+        u2 = cf.tip_state(m, alpha, k, pl)[2]
+        if u2 < u_target:
+            a = m
+        else:
+            b = m
+    return cf.branch_loads(0.5 * (a + b), alpha, k)[0]
+
+
+@numba.njit(cache=True)
+def reference_deflection(t, amp, period):
+    """The Track reference ``u_ref(t) = amp (1 - cos(2 pi t / period)) / 2`` [lbar] and its
+    rate [lbar/T0]."""
+    w = TWO_PI / period
+    return 0.5 * amp * (1.0 - math.cos(w * t)), 0.5 * amp * w * math.sin(w * t)
+
+
+# ============================================================================ reset
+@numba.njit(cache=True)
+def reset_scene(cfg, est, tab, bounds, obs, info):
+    """Start an episode: derived scene quantities (goal load, load range, reference) into
+    ``cfg``, the unloaded straight rod at rest into ``est``, the first observation into
+    ``obs``. ``cfg[C_ALPHA_START]``, ``cfg[C_ALPHA_TARGET]`` and, for Track,
+    ``cfg[C_REF_PERIOD]`` and ``cfg[C_REF_AMP_FRACTION]`` must be set. Returns 0, or 7 if
+    the scene has no goal (not a valid scene)."""
+    k = cfg[C_K]
+    for i in range(est.shape[0]):
+        est[i] = 0.0
+    a0 = cfg[C_ALPHA_START]
+    task = int(cfg[C_TASK])
+    bad = False
+    if task == TASK_TRACK:
+        th_end, u2m = low_branch_extent(a0, k)
+        cfg[C_THETA_TRACK_MAX] = th_end
+        cfg[C_U2_TRACK_MAX] = u2m
+        cfg[C_REF_AMP] = cfg[C_REF_AMP_FRACTION] * u2m
+        pmax_track = cf.branch_loads(th_end, a0, k)[0]
+        cfg[C_P_GOAL] = pmax_track
+        cfg[C_P_MAX] = min(pmax_track * (1.0 + cfg[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
+        bad = not (u2m > 0.0)
+    else:
+        at = cfg[C_ALPHA_TARGET]
+        pg = goal_load(at, k, cfg[C_STRAIGHT_TOL])
+        cfg[C_P_GOAL] = pg
+        pfull = 1.0 / math.cos(at)
+        cfg[C_P_MAX] = pg + cfg[C_LOAD_MARGIN] * (pfull - pg)
+        bad = not math.isfinite(pg)
+        if task == TASK_TILT and cfg[C_CONTROL_LOAD] == 0.0:
+            cfg[C_LOAD_RATE_FIXED] = pg / cfg[C_LOAD_RAMP_TIME]
+    est[E_ALPHA] = a0
+    est[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    qs.qs_set_state(0.0, 0.0, a0, k, q)
+    # the model state (if any) stays zero: straight, l_in = 0, at rest
+    for i in range(info.shape[0]):
+        info[i] = 0.0
+    _observe(cfg, est, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    info[I_P_GOAL] = cfg[C_P_GOAL]
+    return OUTCOME_INVALID if bad else 0
+
+
+# ============================================================================ step pieces
+@numba.njit(cache=True)
+def _controls(action, cfg, est):
+    """Map the normalized action to the new controls; returns ``(p0, p1, a0, a1, a2sum)``."""
+    task = int(cfg[C_TASK])
+    dt = cfg[C_DT]
+    u0 = min(max(action[0], -1.0), 1.0)
+    rate_p = 0.0
+    rate_a = 0.0
+    a2 = u0 * u0
+    if task == TASK_TILT:
+        if cfg[C_CONTROL_LOAD] > 0.0:
+            u1 = min(max(action[1], -1.0), 1.0)
+            rate_p = u0 * cfg[C_RATE_P]
+            rate_a = u1 * cfg[C_RATE_A]
+            a2 += u1 * u1
+        else:
+            rate_p = cfg[C_LOAD_RATE_FIXED]
+            rate_a = u0 * cfg[C_RATE_A]
+    else:
+        rate_p = u0 * cfg[C_RATE_P]
+    p0 = est[E_P]
+    a0 = est[E_ALPHA]
+    p1 = min(max(p0 + rate_p * dt, 0.0), cfg[C_P_MAX])
+    a1 = min(max(a0 + rate_a * dt, cfg[C_ALPHA_LO]), cfg[C_ALPHA_HI])
+    return p0, p1, a0, a1, a2
+
+
+@numba.njit(cache=True)
+def _clip(x, lo, hi):
+    if not (x == x):
+        return 0.0
+    return min(max(x, lo), hi)
+
+
+@numba.njit(cache=True)
+def _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
+             omega2):
+    task = int(cfg[C_TASK])
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    vals = (est[E_P], est[E_PRATE], est[E_ALPHA], est[E_ARATE], l_in, u1, u2, theta_tip,
+            l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
+    for i in range(13):
+        obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]))
+    t = est[E_T]
+    hold = est[E_HOLD] / cfg[C_HOLD_TIME] if cfg[C_HOLD_TIME] > 0.0 else 0.0
+    if task == TASK_RESTABILIZE:
+        g0 = cfg[C_P_GOAL]
+        g1 = min(hold, 1.0)
+        g2 = t
+    elif task == TASK_TILT:
+        g0 = cfg[C_ALPHA_TARGET]
+        g1 = cfg[C_P_GOAL]
+        g2 = min(hold, 1.0)
+    else:
+        ur, urd = reference_deflection(t, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
+        un, und = reference_deflection(t + cfg[C_DT], cfg[C_REF_AMP], cfg[C_REF_PERIOD])
+        g0 = ur
+        g1 = un
+        g2 = urd
+    obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]))
+    obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]))
+    obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]))
+
+
+@numba.njit(cache=True)
+def _tip_velocity(state, model):
+    """Tip velocity ``(vx, vy)`` [lbar/T0] of a packed model state:
+    ``v(1) = -l_dot R(1) + L int_0^1 n(Theta) Theta_t dxi`` (the material velocity of
+    :mod:`dynamics.model` at ``xi = 1``)."""
+    phi = model.phi
+    wq = model.weights
+    N, G = phi.shape
+    n = N + 1
+    L = 1.0 - state[0]
+    ld = state[n]
+    rx = 0.0
+    ry = 0.0
+    vx = 0.0
+    vy = 0.0
+    for g in range(G):
+        th = 0.0
+        om = 0.0
+        for j in range(N):
+            th += state[1 + j] * phi[j, g]
+            om += state[n + 1 + j] * phi[j, g]
+        c = math.cos(th)
+        s = math.sin(th)
+        rx += wq[g] * c
+        ry += wq[g] * s
+        vx += wq[g] * (-s) * om
+        vy += wq[g] * c * om
+    return -ld * rx + L * vx, -ld * ry + L * vy
+
+
+@numba.njit(cache=True)
+def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
+                 u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic):
+    """Reward, success test, observation and info after the physics of one step."""
+    task = int(cfg[C_TASK])
+    dt = cfg[C_DT]
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    t1 = est[E_T] + dt
+    est[E_T] = t1
+    est[E_STEPS] += 1.0
+    est[E_P] = p1
+    est[E_ALPHA] = a1
+    est[E_PRATE] = (p1 - p0) / dt
+    est[E_ARATE] = (a1 - a0) / dt
+    est[E_U2_ABS_MAX] = max(est[E_U2_ABS_MAX], abs(u2))
+    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    # ---- success test (Restabilize, Tilt)
+    if outcome == OUTCOME_RUNNING and task != TASK_TRACK:
+        ok = (p1 >= cfg[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= cfg[C_STRAIGHT_TOL]
+              and settled)
+        if task == TASK_TILT:
+            ok = ok and abs(a1 - cfg[C_ALPHA_TARGET]) <= cfg[C_TILT_TOL]
+        if ok:
+            est[E_HOLD] += dt
+        else:
+            est[E_HOLD] = 0.0
+        if est[E_HOLD] >= cfg[C_HOLD_TIME] - 1e-9 * dt:
+            outcome = OUTCOME_SUCCESS
+            est[E_SUCCESS_TIME] = t1 - est[E_HOLD]
+    # ---- reward terms
+    pg = cfg[C_P_GOAL]
+    r_time = 0.0
+    r_progress = 0.0
+    r_tilt = 0.0
+    r_tracking = 0.0
+    u_ref = 0.0
+    if task != TASK_TRACK:
+        r_time = -cfg[C_W_TIME] * dt
+        r_progress = cfg[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
+        if task == TASK_TILT:
+            span = max(cfg[C_ALPHA_HI] - cfg[C_ALPHA_LO], 1e-12)
+            at = cfg[C_ALPHA_TARGET]
+            r_tilt = -cfg[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
+    else:
+        u_ref, urd = reference_deflection(t1, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
+        err = abs(u2 - u_ref) / cfg[C_REF_AMP]
+        est[E_ERR_SUM] += err
+        r_tracking = -cfg[C_W_TRACKING] * err * dt
+    r_dev = -cfg[C_W_DEVIATION] * deviation * dt
+    r_action = -cfg[C_W_ACTION] * a2 * dt
+    r_success = cfg[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
+    r_failure = -cfg[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
+    total = r_time + r_progress + r_dev + r_action + r_tilt + r_tracking + r_success + r_failure
+    est[E_OUTCOME] = outcome
+    est[E_DELTA] = deviation
+    _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot, omega2)
+    info[I_REWARD] = total
+    info[I_R_TIME] = r_time
+    info[I_R_PROGRESS] = r_progress
+    info[I_R_DEVIATION] = r_dev
+    info[I_R_ACTION] = r_action
+    info[I_R_TILT] = r_tilt
+    info[I_R_TRACKING] = r_tracking
+    info[I_R_SUCCESS] = r_success
+    info[I_R_FAILURE] = r_failure
+    info[I_T] = t1
+    info[I_P] = p1
+    info[I_ALPHA] = a1
+    info[I_L_IN] = l_in
+    info[I_U1] = u1
+    info[I_U2] = u2
+    info[I_THETA_TIP] = theta_tip
+    info[I_L_EQ] = q[qs.QS_L]
+    info[I_U2_EQ] = q[qs.QS_U2]
+    info[I_OMEGA2] = omega2
+    info[I_DEVIATION] = deviation
+    info[I_HOLD] = est[E_HOLD]
+    info[I_U_REF] = u_ref
+    info[I_TRACK_ERR] = est[E_ERR_SUM] / est[E_STEPS]
+    info[I_MODEL_STATUS] = model_status
+    info[I_SUCCESS_TIME] = est[E_SUCCESS_TIME]
+    info[I_P_GOAL] = pg
+    info[I_U2_ABS_MAX] = est[E_U2_ABS_MAX]
+    info[I_KINETIC] = kinetic
+    return outcome
+
+
+@numba.njit(cache=True)
+def _qs_outcome(status):
+    if status == qs.STATUS_OK:
+        return OUTCOME_RUNNING
+    if status == qs.STATUS_SNAPPED:
+        return OUTCOME_JUMPED
+    if status == qs.STATUS_EJECTED:
+        return OUTCOME_EJECTED
+    if status == qs.STATUS_FULLY_INSERTED:
+        return OUTCOME_FULLY_INSERTED
+    return OUTCOME_INVALID
+
+
+# ============================================================================ steps
+@numba.njit(cache=True)
+def step_qs(action, cfg, est, tab, bounds, obs, info):
+    """One control step of the quasistatic fidelity. Returns the outcome (``OUTCOME_*``).
+
+    The rod is the quasi-static state itself. Its validity estimate, the lag of a linear
+    oscillator of the current lowest frequency behind a static response moving at the
+    current rate, ``delta = |d(u1, u2)_eq / dt| / omega_1`` [lbar] (exact for an undamped
+    oscillator under a ramp), is the deviation of the reward and the settling test
+    (``delta <= settle_tol``); ``delta > validity_tol`` ends the episode
+    (``quasistatic_invalid``): the quasistatic model cannot represent that trajectory.
+    """
+    if est[E_OUTCOME] != 0.0:
+        return OUTCOME_INVALID
+    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    u1_old = q[qs.QS_U1]
+    u2_old = q[qs.QS_U2]
+    l_old = q[qs.QS_L]
+    scr = est[E_SCR0:E_SCR0 + 4]
+    status = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    outcome = _qs_outcome(status)
+    dt = cfg[C_DT]
+    du1 = (q[qs.QS_U1] - u1_old) / dt
+    du2 = (q[qs.QS_U2] - u2_old) / dt
+    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    if omega2 > 0.0:
+        delta = math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
+    else:
+        delta = np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
+    if outcome == OUTCOME_RUNNING and delta > cfg[C_VALIDITY_TOL]:
+        outcome = OUTCOME_QS_INVALID
+    settled = delta <= cfg[C_SETTLE_TOL]
+    dev = min(delta, 10.0)
+    return _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+                        q[qs.QS_L], q[qs.QS_U1], q[qs.QS_U2], q[qs.QS_THETA],
+                        (q[qs.QS_L] - l_old) / dt, du2, dev, settled, status, 0.0)
+
+
+@numba.njit(cache=True)
+def _dyn_outcome(status):
+    if status == 0:
+        return OUTCOME_RUNNING
+    if status == 1:
+        return OUTCOME_FULLY_INSERTED
+    if status == 2:
+        return OUTCOME_EJECTED
+    if status == 3 or status == 4:
+        return OUTCOME_DIVERGED
+    return OUTCOME_INVALID
+
+
+@numba.njit(cache=True)
+def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
+    """One control step of the dynamic fidelity (the Ritz model, :func:`step_rod`), with
+    the quasi-static reference advanced alongside. Returns the outcome.
+
+    Failures: the model's events (ejection, full insertion, divergence or a failed solve),
+    a snap of the quasi-static reference (no stable restabilizing equilibrium left at these
+    controls: ``jumped``), and ``jumped`` when the tip rotation stays beyond the saddle's
+    (``tab[1]``) for ``jump_dwell`` [T0]. Settled: ``|l_in - l_eq|`` and ``|u2 - u2_eq|`` at
+    most ``settle_tol``.
+    """
+    if est[E_OUTCOME] != 0.0:
+        return OUTCOME_INVALID
+    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    n_dyn = 2 * model.phi.shape[0] + 2
+    y = est[E_DYN:E_DYN + n_dyn]
+    dt = cfg[C_DT]
+    status = step_rod(y, p0, p1, a0, a1, cfg[C_DYP0:C_DYP0 + 3], dt, model, work)
+    outcome = _dyn_outcome(status)
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    scr = est[E_SCR0:E_SCR0 + 4]
+    qstatus = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    if outcome == OUTCOME_RUNNING and qstatus != qs.STATUS_OK:
+        outcome = _qs_outcome(qstatus)
+    n = n_dyn // 2
+    tip = est[E_SCR0:E_SCR0 + 2]
+    tip_position(y, model, work, tip)
+    x_tip = tip[0]
+    u2 = tip[1]
+    th_tip = 0.0
+    for j in range(n - 1):
+        th_tip += y[1 + j] * model.phi_tip[j]
+    vx, vy = _tip_velocity(y, model)
+    l_in = y[0]
+    # jump past the saddle, sustained
+    saddle = table_lookup(tab, 1, cfg, a1, p1)
+    if th_tip > saddle:
+        est[E_DWELL] += dt
+    else:
+        est[E_DWELL] = 0.0
+    if outcome == OUTCOME_RUNNING and est[E_DWELL] >= cfg[C_JUMP_DWELL] - 1e-9 * dt:
+        outcome = OUTCOME_JUMPED
+    dl = abs(l_in - q[qs.QS_L])
+    du = abs(u2 - q[qs.QS_U2])
+    settled = dl <= cfg[C_SETTLE_TOL] and du <= cfg[C_SETTLE_TOL]
+    en = est[E_SCR0:E_SCR0 + 4]
+    energies(y, 0.0, 0.0, cfg[C_DYP0:C_DYP0 + 3], model, work, en)
+    kin = en[0]  # kinetic energy [B/lbar]
+    out = _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+                       l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin)
+    info[I_SADDLE] = saddle
+    return out
+
+
+@numba.njit(cache=True)
+def step_dyn(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+             settings, work, obs, info):
+    """:func:`step_dyn_model` with the model's tables passed as arrays (a namedtuple argument
+    costs microseconds of dispatch; built here inside the compiled code instead)."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    return step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+
+
+# ============================================================================ batches
+@numba.njit(cache=True, parallel=True)
+def step_qs_batch(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
+    """:func:`step_qs` over a batch: ``actions`` (B, 2), ``cfg`` (B, NC), ``est`` (B, NE),
+    ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
+    ``outcome`` (B,) int64; rows with ``skip[b]`` (B,) bool are left alone."""
+    for b in numba.prange(actions.shape[0]):
+        if not skip[b]:
+            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
+
+
+@numba.njit(cache=True, parallel=True)
+def step_dyn_batch(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
+                   phi_tip, settings, work, obs, info, outcome, skip):
+    """:func:`step_dyn` over a batch (``work`` (B, W), one row per env)."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    for b in numba.prange(actions.shape[0]):
+        if not skip[b]:
+            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
+                                        work[b], obs[b], info[b])
+
+
+@numba.njit(cache=True, parallel=True)
+def reset_batch(mask, cfg, est, tab, bounds, obs, info, outcome):
+    """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""
+    for b in numba.prange(mask.shape[0]):
+        if mask[b]:
+            outcome[b] = reset_scene(cfg[b], est[b], tab, bounds, obs[b], info[b])

@@ -1,0 +1,214 @@
+"""Native vector environments: every rod of the batch stepped by one compiled kernel call.
+
+``gymnasium.make_vec(id, num_envs=B, vectorization_mode="vector_entry_point", **kwargs)``
+creates them (the kwargs are the single env's). Semantics are Gymnasium 1.x's
+``AutoresetMode.NEXT_STEP``: the step on which a sub-env terminates or is truncated returns
+its last observation, reward and info; on the next call of ``step`` that sub-env is reset
+(its action ignored) and returns the first observation of the new episode with reward 0 and
+``terminated = truncated = False``. Truncation at ``max_episode_steps`` (from the
+registration) is done here, since no ``TimeLimit`` wrapper applies to a vector env.
+
+Seeding: ``reset(seed=s)`` gives sub-env ``i`` the generator of a single env reset with
+seed ``s + i`` (as ``SyncVectorEnv`` does), and each sub-env draws its scenes from its own
+generator, in the single env's order: a vector env and ``B`` single envs stepped with the
+same actions give the same observations, rewards and flags, bit for bit (tested).
+
+``info`` holds one array per entry of the single env's info (``reward_<term>``, ``t``, ...,
+shape (B,)), ``outcome`` as an int array (names in :data:`envs._kernels.OUTCOME_NAMES`) and
+``_<key>`` masks all True (every sub-env reports every key).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from dynamics.validation import check_int
+
+from . import _kernels as K
+from .base import EnvConfig
+
+__all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
+
+
+class RodSleeveVectorEnv(VectorEnv):
+    """A batch of ``num_envs`` rods of one task; arguments as the single env's."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
+    task = "restabilize"
+
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
+                 render_mode: str | None = None, **kwargs):
+        self.num_envs = check_int("num_envs", num_envs, 1, 1 << 20)
+        self.max_episode_steps = (None if max_episode_steps is None else
+                                  check_int("max_episode_steps", max_episode_steps, 1))
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode = {render_mode!r} is not allowed; allowed: None or "
+                             "'rgb_array'")
+        self.render_mode = render_mode
+        self.config = cfg = EnvConfig(self.task, **kwargs)
+        obs_space, act_space = cfg.spaces()
+        self.single_observation_space = obs_space
+        self.single_action_space = act_space
+        self.observation_space = batch_space(obs_space, self.num_envs)
+        self.action_space = batch_space(act_space, self.num_envs)
+        B = self.num_envs
+        self._cfg = np.tile(cfg.cfg_template, (B, 1))
+        self._est = np.zeros((B, cfg.n_est))
+        self._obs = np.zeros((B, K.NO), dtype=np.float32)
+        self._info = np.zeros((B, K.NI))
+        self._act = np.zeros((B, 2))
+        self._outcome = np.zeros(B, dtype=np.int64)
+        self._steps = np.zeros(B, dtype=np.int64)
+        self._autoreset = np.zeros(B, dtype=np.bool_)
+        self._skip = np.zeros(B, dtype=np.bool_)
+        self._tab = cfg.table.tab
+        self._bounds = cfg.bounds
+        if cfg.dynamic:
+            self._margs = cfg.model_arrays()
+            self._work = np.zeros((B, cfg.work_size))
+        self._rngs = None
+        self._options = None
+        self._randomized = (cfg.alpha_range[0] != cfg.alpha_range[1]
+                            or cfg.reference_period[0] != cfg.reference_period[1]
+                            or cfg.reference_amplitude[0] != cfg.reference_amplitude[1])
+        self._renderer = None
+
+    # ------------------------------------------------------------------ seeding and scenes
+    def _seed(self, seed):
+        if seed is None:
+            seed = int(np.random.SeedSequence().entropy % (1 << 31))
+        if isinstance(seed, (list, tuple, np.ndarray)):
+            seeds = [int(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed has {len(seeds)} entries; allowed: an int or "
+                                 f"{self.num_envs} ints")
+        else:
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+
+    def _reset_rows(self, mask: np.ndarray):
+        """Reset the sub-envs with ``mask`` (new scenes from their generators, then one
+        batched kernel call). Scenes are drawn in Python only for those rows, and only when
+        a range is randomized or reset options were given."""
+        cfg = self.config
+        rows = np.flatnonzero(mask)
+        self._cfg[rows] = cfg.cfg_template
+        if self._randomized or self._options:
+            for i in rows:  # one draw per new episode (not per step)
+                scene = cfg.draw_scene(self._rngs[i], self._options)
+                cfg.apply_scene(self._cfg[i], scene)
+            if cfg.table.tab is not self._tab:  # the table grew to cover a new tilt
+                self._tab = cfg.table.tab
+                for i in range(self.num_envs):
+                    cfg._write_table_grid(self._cfg[i])
+        else:
+            scene = cfg.draw_scene(self._rngs[0], None)  # draws nothing: fixed scene
+            for i in rows[:1]:
+                cfg.apply_scene(self._cfg[i], scene)
+            self._cfg[rows] = self._cfg[rows[0]]
+        K.reset_batch(mask, self._cfg, self._est, self._tab, self._bounds, self._obs,
+                      self._info, self._outcome)
+        bad = mask & (self._outcome != 0)
+        if bad.any():
+            raise ValueError("a drawn scene has no restabilized goal (the oracle found no "
+                             "straight equilibrium on the high branch)")
+        self._steps[mask] = 0
+
+    # ------------------------------------------------------------------ API
+    def reset(self, *, seed=None, options: dict[str, Any] | None = None):
+        if seed is not None or self._rngs is None:
+            self._seed(seed)
+        self._options = None if options is None else dict(options)
+        if self._options:
+            self.config.draw_scene(np.random.default_rng(0), self._options)  # validate
+        mask = np.ones(self.num_envs, dtype=np.bool_)
+        self._reset_rows(mask)
+        self._autoreset[:] = False
+        return self._obs.copy(), self._infos(reset=True)
+
+    def step(self, actions):
+        a = np.asarray(actions, dtype=np.float64)
+        dim = self.config.action_dim
+        if a.shape != (self.num_envs, dim):
+            a = a.reshape(self.num_envs, dim) if a.size == self.num_envs * dim else None
+            if a is None:
+                raise ValueError(f"actions have shape {np.shape(actions)}; allowed: "
+                                 f"({self.num_envs}, {dim})")
+        if not np.isfinite(a).all():
+            raise ValueError("actions contain NaN or infinite entries; allowed: finite values "
+                             "in [-1, 1] (values outside are clipped)")
+        self._act[:, :dim] = a
+        ar = self._autoreset
+        if ar.any():
+            self._reset_rows(ar)
+        self._skip[:] = ar
+        if self.config.dynamic:
+            K.step_dyn_batch(self._act, self._cfg, self._est, self._tab, self._bounds,
+                             *self._margs, self._work, self._obs, self._info, self._outcome,
+                             self._skip)
+        else:
+            K.step_qs_batch(self._act, self._cfg, self._est, self._tab, self._bounds,
+                            self._obs, self._info, self._outcome, self._skip)
+        self._steps += 1
+        terminated = self._outcome != K.OUTCOME_RUNNING
+        if self.max_episode_steps is not None:
+            truncated = (self._steps >= self.max_episode_steps) & ~terminated
+        else:
+            truncated = np.zeros(self.num_envs, dtype=np.bool_)
+        rewards = self._info[:, K.I_REWARD].copy()
+        rewards[ar] = 0.0
+        terminated[ar] = False
+        truncated[ar] = False
+        self._steps[ar] = 0
+        self._outcome[ar] = 0
+        self._autoreset = terminated | truncated
+        return self._obs.copy(), rewards, terminated, truncated, self._infos(reset=False,
+                                                                             fresh=ar)
+
+    def _infos(self, reset: bool, fresh=None) -> dict:
+        info = {key: self._info[:, i].copy() for i, key in enumerate(K.INFO_KEYS)}
+        out = self._outcome.copy()
+        info["outcome"] = out
+        if reset or fresh is not None and fresh.any():
+            info["p_goal"] = self._cfg[:, K.C_P_GOAL].copy()
+        for key in list(info):
+            info["_" + key] = np.ones(self.num_envs, dtype=np.bool_)
+        return info
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from .rendering import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.config)
+        return tuple(self._renderer.draw(self._cfg[i], self._est[i], self._info[i])
+                     for i in range(self.num_envs))
+
+    def close_extras(self, **kwargs):
+        self._renderer = None
+
+
+class RestabilizeVectorEnv(RodSleeveVectorEnv):
+    """Native vector version of :class:`envs.restabilize.RestabilizeEnv`."""
+
+    task = "restabilize"
+
+
+class TiltVectorEnv(RodSleeveVectorEnv):
+    """Native vector version of :class:`envs.tilt.TiltEnv`."""
+
+    task = "tilt"
+
+
+class TrackVectorEnv(RodSleeveVectorEnv):
+    """Native vector version of :class:`envs.track.TrackEnv`."""
+
+    task = "track"

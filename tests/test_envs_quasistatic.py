@@ -1,0 +1,154 @@
+"""The quasi-static fidelity (dynamics/quasistatic.py) against the oracle."""
+
+import math
+
+import numpy as np
+import pytest
+from tolerances import QS_RESIDUAL_REL, QS_SNAP_THETA, QS_THETA_VS_ORACLE
+
+from dynamics import _closed_form as cf
+from dynamics import quasistatic as qs
+from dynamics.equilibrium import equilibria, loading_path
+from dynamics.params import spring_stiffness_from_q
+from dynamics.stability import lowest_omega2
+
+
+def _first_root(q, alpha, p):
+    k = spring_stiffness_from_q(q)
+    out = np.empty(64)
+    n = cf.equilibrium_angles(alpha, k, p, cf.theta_grid(alpha, 400, 40), out)
+    return out[:n]
+
+
+@pytest.mark.parametrize("q,alpha_deg", [(0.3, 20.0), (0.3, 26.7), (0.7, 5.0), (0.45, 15.0)])
+def test_restabilizing_path_is_the_oracles_first_equilibrium(q, alpha_deg):
+    a = math.radians(alpha_deg)
+    ps = np.linspace(0.0, 0.97 / math.cos(a), 150)
+    tr = qs.follow(q, ps, a)
+    assert tr.success and not tr.events  # no snap below alpha_max
+    k = spring_stiffness_from_q(q)
+    for i in range(1, len(ps), 7):
+        th = tr.theta_l[i]
+        D = cf.geometry(th, a)[4]
+        assert abs(cf.load_residual(th, a, k, ps[i])) <= QS_RESIDUAL_REL * D
+        roots = _first_root(q, a, ps[i])
+        assert abs(th - roots[0]) <= QS_THETA_VS_ORACLE
+        l_eq, u1, u2, kap = cf.tip_state(roots[0], a, k, ps[i])
+        assert tr.states[i, qs.QS_U2] == pytest.approx(u2, abs=1e-9)
+        assert tr.states[i, qs.QS_L] == pytest.approx(l_eq, abs=1e-9)
+
+
+@pytest.mark.parametrize("q,alpha_deg", [(0.3, 28.0), (0.7, 6.0)])
+def test_snap_where_the_oracle_snaps(q, alpha_deg):
+    a = math.radians(alpha_deg)
+    lp = loading_path(q, a, 400)
+    snap = lp.event("snap")
+    ps = np.linspace(0.0, 0.999 * snap.p * 1.1, 300)
+    tr = qs.follow(q, ps, a)
+    ev = [e for e in tr.events if e.kind == "snap"]
+    assert len(ev) == 1
+    e = ev[0]
+    i = e.index
+    assert ps[i - 1] <= snap.p <= ps[i]  # detected within one schedule step
+    far = _first_root(q, a, e.p)
+    # after the snap the rod is at the first root beyond the vanished pair: the far one
+    assert abs(e.theta_after - far[0]) <= QS_SNAP_THETA
+    assert e.theta_after > 2.0 * e.theta_before
+    # and the oracle's jump at p_snap lands near it (the far root moves with the load)
+    assert e.theta_after == pytest.approx(snap.theta_l_after, abs=0.05)
+
+
+def test_unloading_hysteresis_snaps_back_at_a_lower_load():
+    q, a = 0.3, math.radians(28.0)
+    up = np.linspace(0.0, 0.52, 200)
+    down = np.linspace(0.52, 0.0, 200)[1:]
+    tr = qs.follow(q, np.concatenate([up, down]), a)
+    snaps = [e for e in tr.events if e.kind == "snap"]
+    assert len(snaps) == 2
+    fwd, back = snaps
+    assert back.p < fwd.p  # hysteresis
+    assert back.theta_after < back.theta_before
+    assert abs(back.theta_after - _first_root(q, a, back.p)[0]) <= QS_SNAP_THETA
+    assert tr.theta_l[-1] == 0.0
+
+
+def test_ejection_event():
+    q, a = 0.3, math.radians(35.0)
+    lp = loading_path(q, a, 400)
+    ej = lp.event("ejection")
+    ps = np.linspace(0.0, ej.p * 1.05, 250)
+    tr = qs.follow(q, ps, a)
+    assert not tr.success and tr.events[-1].kind == "ejection"
+    i = tr.events[-1].index
+    assert ps[i - 1] <= ej.p * (1 + 1e-9) and ej.p <= ps[i] * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("q,alpha_deg,p", [(0.7, 5.49, 0.29), (0.3, 20.0, 0.51), (0.3, 28.0, 0.45),
+                                           (0.45, 15.0, 0.5)])
+def test_stable_side_is_the_sign_of_omega1(q, alpha_deg, p):
+    """The kernel's stability rule (df/dtheta < 0) against the vibration method."""
+    a = math.radians(alpha_deg)
+    k = spring_stiffness_from_q(q)
+    res = equilibria(q, a, p, stability=True)
+    assert len(res) >= 2
+    for e in res:
+        assert bool(qs.stable_side(e.theta_l, p, a, k)) == e.stable
+        assert (lowest_omega2(q, a, p, e.l_eq, e.exit_curvature) > 0) == e.stable
+
+
+def test_one_big_step_equals_many_small_ones():
+    q, a = 0.3, math.radians(20.0)
+    prm = qs.make_params(q)
+    info = np.empty(qs.QS_N_INFO)
+    big = qs.initial_state(a)
+    assert qs.qs_step(big, 0.6, a, prm, info) == qs.STATUS_OK
+    small = qs.follow(q, np.linspace(0, 0.6, 100), a).states[-1]
+    assert big[qs.QS_THETA] == pytest.approx(small[qs.QS_THETA], abs=QS_THETA_VS_ORACLE)
+
+
+def test_tilt_change_at_fixed_load_is_continuation_in_alpha():
+    q = 0.3
+    p = 0.9
+    a_lo, a_hi = math.radians(23.0), math.radians(29.5)
+    sched_p = np.concatenate([np.linspace(0, p, 200), np.full(100, p)])
+    sched_a = np.concatenate([np.full(200, a_lo), np.linspace(a_lo, a_hi, 100)])
+    tr = qs.follow(q, sched_p, sched_a)
+    assert tr.success and not tr.events
+    # at the end: the oracle's first equilibrium at (p, a_hi), straight-ish, on the high root
+    roots = _first_root(q, a_hi, p)
+    assert abs(tr.theta_l[-1] - roots[0]) <= QS_THETA_VS_ORACLE
+    assert p * math.cos(roots[0] + a_hi) > 1.0 / 3.0
+    # while a monotone load at a_hi alone snaps (a_hi > alpha_max(0.3))
+    tr2 = qs.follow(q, np.linspace(0, p, 300), a_hi)
+    assert any(e.kind in ("snap", "ejection") for e in tr2.events)
+
+
+def test_batch_equals_single():
+    q, a = 0.3, math.radians(27.5)
+    prm = qs.make_params(q)
+    B = 5
+    states = np.tile(qs.initial_state(a), (B, 1))
+    singles = [qs.initial_state(a) for _ in range(B)]
+    status = np.zeros(B, dtype=np.int64)
+    info = np.zeros((B, qs.QS_N_INFO))
+    inf1 = np.zeros(qs.QS_N_INFO)
+    for step in range(1, 80):
+        targets = np.array([[0.008 * step * (1 + 0.1 * b), a] for b in range(B)])
+        qs.qs_step_batch(states, targets, np.tile(prm, (B, 1)), status, info)
+        for b in range(B):
+            s = qs.qs_step(singles[b], targets[b, 0], targets[b, 1], prm, inf1)
+            assert s == status[b]
+            np.testing.assert_array_equal(singles[b], states[b])
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="p\\[1\\]"):
+        qs.follow(0.3, [0.0, float("nan")], 0.3)
+    with pytest.raises(ValueError, match="alpha"):
+        qs.follow(0.3, [0.0, 0.1], 2.0)
+    with pytest.raises(ValueError, match="q"):
+        qs.make_params(-1.0)
+    st = qs.initial_state(0.3)
+    before = st.copy()
+    assert qs.qs_step(st, -0.1, 0.3, qs.make_params(0.3), np.empty(4)) == qs.STATUS_INVALID_INPUT
+    np.testing.assert_array_equal(st, before)
