@@ -98,3 +98,12 @@ def test_console_script_subprocess():
     r = subprocess.run([sys.executable, "-m", "rodsleeve_cli", "alpha-max", "--q", "0"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_figures_command_writes_every_paper_figure(tmp_path, capsys):
+    rc, out, _ = run(capsys, "figures", "--out", str(tmp_path), "--json")
+    files = json.loads(out)["figures"]
+    assert rc == 0 and len(files) == 7
+    for f in files:
+        data = open(f, "rb").read()
+        assert data[:4] == b"\x89PNG" and 5_000 < len(data) < 300_000
