@@ -1,0 +1,213 @@
+"""``rodsleeve train``, ``rodsleeve evaluate``, ``rodsleeve compare``.
+
+Registration (:func:`add_training_parsers`) imports nothing heavy; torch, stable-baselines3,
+numba and matplotlib are imported when a command runs. A ``ValueError`` (an unknown env id,
+algorithm or config key, a bad argument) prints one line on stderr and returns 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+__all__ = ["add_training_parsers", "run_compare", "run_evaluate", "run_train"]
+
+_IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+
+
+def _guard(func):
+    def wrapped(args):
+        try:
+            return func(args)
+        except ValueError as exc:
+            if os.environ.get("RODSLEEVE_DEBUG"):
+                raise
+            print(f"rodsleeve {args.command}: {exc}", file=sys.stderr)
+            return 2
+
+    wrapped.__name__ = func.__name__
+    wrapped.__doc__ = func.__doc__
+    return wrapped
+
+
+def add_training_parsers(subparsers) -> None:
+    """Register ``train``, ``evaluate`` and ``compare`` on an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "train",
+        help="train an SB3 agent (PPO, SAC, TD3) on a RodSleeve task",
+        description="Train an agent with the config training/configs/<algo>.yaml (entry of "
+        "the env id over `default`). The run folder keeps the resolved config, the arguments, "
+        "the VecNormalize statistics, checkpoints, the best model, TensorBoard logs and the "
+        "exported numpy policy.",
+    )
+    p.add_argument("--env", default=_IDS[0], help=f"env id (one of {', '.join(_IDS)})")
+    p.add_argument("--algo", default="ppo", help="ppo, sac or td3")
+    p.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        help="environment steps (default: the config's n_timesteps)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--n-envs", type=int, default=None, help="rods stepped together (default: the config's)"
+    )
+    p.add_argument("--out", default="runs", help="folder of the run folders")
+    p.add_argument(
+        "--config",
+        default=None,
+        help="a YAML file to use instead of the shipped config of the algorithm",
+    )
+    p.add_argument(
+        "--model",
+        default=None,
+        choices=("quasistatic", "modal", "reference", "auto"),
+        help="env fidelity (default: the config's, else modal)",
+    )
+    p.add_argument(
+        "--run-name",
+        default=None,
+        help="run folder template (fields: {env}, {algo}, {seed}, {timesteps}, {n_envs}, {time})",
+    )
+    p.add_argument(
+        "--eval-freq", type=int, default=None, help="validation every N steps (0: only at the end)"
+    )
+    p.add_argument("--eval-episodes", type=int, default=None)
+    p.add_argument("--checkpoint-freq", type=int, default=None, help="0: no checkpoints")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=_guard(run_train))
+
+    p = subparsers.add_parser(
+        "evaluate",
+        help="evaluate a run's agent and the scripted baselines on the same seeds",
+        description="Evaluate the agent of RUN_DIR and the scripted baselines (Restabilize: "
+        "a sweep of constant ramps, the oracle schedule, full throttle; Tilt: constant-tilt "
+        "policies, the scripted schedule; Track: the oracle's open-loop schedule) on episodes "
+        "seed .. seed + episodes - 1 with the run's scene randomization: success rate, mean "
+        "return, time to restabilize (or tracking error), largest deflection, failures by "
+        "kind. Writes evaluation_<scene>.json into the run folder.",
+    )
+    p.add_argument("run_dir", help="a run folder written by `rodsleeve train`")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument(
+        "--seed", type=int, default=None, help="seed of the first episode (default 10000)"
+    )
+    p.add_argument(
+        "--scene",
+        default="config",
+        choices=("config", "fixed"),
+        help="config: the run's randomized scenes; fixed: the nominal scene",
+    )
+    p.add_argument(
+        "--ramp-rates",
+        type=int,
+        default=None,
+        help="rates in the constant-ramp sweep (default 200, refined near the best)",
+    )
+    p.add_argument("--no-baselines", action="store_true", help="evaluate the agent only")
+    p.add_argument("--which", default="best", choices=("best", "final"))
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=_guard(run_evaluate))
+
+    p = subparsers.add_parser(
+        "compare",
+        help="plot learning curves and one episode of each policy (PNG)",
+        description="Plot the validation curves of one or more run folders and one episode "
+        "(the same seed) of each run's agent, of the best constant ramp (read from the run's "
+        "evaluation, else swept) and of the scripted oracle policy against the oracle's "
+        "quasi-static loading path.",
+    )
+    p.add_argument("run_dirs", nargs="+", help="run folders")
+    p.add_argument("--out", default="compare.png", help="PNG file")
+    p.add_argument("--seed", type=int, default=None, help="seed of the episode (default 10000)")
+    p.add_argument("--scene", default="config", choices=("config", "fixed"))
+    p.add_argument("--dpi", type=int, default=90, help="resolution of the PNG (12 x 8.5 in)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_guard(run_compare))
+
+
+def run_train(args: argparse.Namespace) -> int:
+    import json
+
+    from .args import DEFAULT_RUN_NAME, TrainArgs
+    from .train import train
+
+    targs = TrainArgs(
+        env_id=args.env,
+        algo=args.algo,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        n_envs=args.n_envs,
+        out=args.out,
+        config=args.config,
+        model=args.model,
+        run_name=args.run_name or DEFAULT_RUN_NAME,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        checkpoint_freq=args.checkpoint_freq,
+        progress=not args.no_progress,
+    )
+    res = train(targs)
+    if args.json:
+        print(json.dumps(res.to_dict(), indent=1))
+    else:
+        print(
+            f"trained {res.algo} on {res.env_id}: {res.timesteps} steps in {res.wall_s:.1f} s "
+            f"({res.steps_per_s:.0f} steps/s)"
+        )
+        print(
+            f"  best validation at {res.best_step} steps: success "
+            f"{100 * res.best_success_rate:.1f}%, mean return {res.best_mean_return:.2f}"
+        )
+        print(f"  run folder: {res.run_dir}")
+    return 0
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from .evaluate import EVAL_SEED, _jsonable, evaluate_run
+
+    rep = evaluate_run(
+        args.run_dir,
+        episodes=args.episodes,
+        seed=EVAL_SEED if args.seed is None else args.seed,
+        baselines=not args.no_baselines,
+        ramp_rates=args.ramp_rates,
+        scene=args.scene,
+        which=args.which,
+    )
+    if args.json:
+        print(json.dumps(_jsonable(rep.to_dict()), indent=1))
+    else:
+        print("\n".join(rep.summary_lines()))
+    return 0
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    import json
+
+    from .compare import compare
+    from .evaluate import EVAL_SEED
+
+    res = compare(
+        args.run_dirs,
+        out=args.out,
+        seed=EVAL_SEED if args.seed is None else args.seed,
+        scene=args.scene,
+        dpi=args.dpi,
+    )
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        print(f"wrote {res['plot']}")
+        for row in res["episodes"]:
+            line = f"  {row['name']}: {row['outcome']}"
+            if row.get("restabilize_time") is not None:
+                line += f", time {row['restabilize_time']:.2f} T0"
+            if row.get("tracking_error") is not None:
+                line += f", tracking error {row['tracking_error']:.4g}"
+            print(line + f", max |u2| {row['max_deflection']:.4f}")
+    return 0

@@ -1,0 +1,239 @@
+"""Env construction, seeding and run names for training and evaluation.
+
+- :func:`make_env`: a CleanRL-style thunk that builds one single env (``gymnasium.make`` with
+  the config's ``env_kwargs``, the per-episode ``reset_options`` applied by
+  :class:`ResetOptions`, SB3's ``Monitor``); used with SB3's ``DummyVecEnv``.
+- :func:`make_vec_env`: the SB3 ``VecEnv`` of a run: the native batched env through
+  :class:`envs.sb3.SB3VecEnv` (one compiled kernel call for all rods, the default), or a
+  ``DummyVecEnv`` of thunks; then ``VecMonitor`` and, when configured, ``VecNormalize``.
+  Both routes give the same episodes for the same seed (sub-env ``i`` reset with
+  ``seed + i``, scenes drawn from its own generator).
+- :func:`seed_everything`, :func:`run_name`.
+
+Heavy imports (SB3, torch) happen inside the functions.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import random
+
+import numpy as np
+
+__all__ = [
+    "ResetOptions",
+    "env_slug",
+    "make_env",
+    "make_vec_env",
+    "normalize_kwargs",
+    "numba_threads",
+    "run_name",
+    "seed_everything",
+]
+
+
+def env_slug(env_id: str) -> str:
+    """``RodSleeve/Restabilize-v0`` -> ``restabilize``."""
+    return env_id.split("/")[-1].split("-v")[0].lower()
+
+
+def run_name(
+    template: str,
+    *,
+    env_id: str,
+    algo: str,
+    seed: int,
+    timesteps: int,
+    n_envs: int,
+    now: datetime.datetime | None = None,
+) -> str:
+    """The run folder's name from ``template`` (fields: ``env``, ``algo``, ``seed``,
+    ``timesteps``, ``n_envs``, ``time``); an unknown field is a ``ValueError``."""
+    now = datetime.datetime.now() if now is None else now
+    fields = {
+        "env": env_slug(env_id),
+        "algo": algo,
+        "seed": seed,
+        "timesteps": timesteps,
+        "n_envs": n_envs,
+        "time": now.strftime("%Y%m%d-%H%M%S"),
+    }
+    try:
+        name = template.format(**fields)
+    except (KeyError, IndexError) as exc:
+        raise ValueError(
+            f"run_name template {template!r} has the unknown field {exc}; allowed: {sorted(fields)}"
+        ) from None
+    if not name or "/" in name or name in (".", ".."):
+        raise ValueError(
+            f"run_name template {template!r} gives the folder name {name!r}; "
+            "allowed: a non-empty name without '/'"
+        )
+    return name
+
+
+@contextlib.contextmanager
+def numba_threads(n: int = 1):
+    """Run the batched env kernels (``numba.prange``) on ``n`` threads, restoring the
+    previous setting afterwards. On the shared 2-core machine one thread is fastest: with
+    two, a loaded core stalls every parallel step (measured 10x slower at 16 rods)."""
+    import numba
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python's, numpy's and torch's global generators (SB3's ``set_random_seed``)."""
+    random.seed(seed)
+    np.random.seed(seed)
+    try:
+        import torch
+    except ImportError:  # pragma: no cover - torch is a training dependency
+        return
+    torch.manual_seed(seed)
+
+
+def _gym():
+    import gymnasium
+
+    import envs  # noqa: F401  (registration)
+
+    return gymnasium
+
+
+class ResetOptions:
+    """A Gymnasium wrapper that resets with fixed ``options`` when the caller gives none
+    (the per-episode scene ranges of a config, e.g. ``{"damping": [0.04, 0.06]}``)."""
+
+    def __new__(cls, env, options: dict | None):
+        gymnasium = _gym()
+
+        class _ResetOptions(gymnasium.Wrapper):
+            def __init__(self, env, options):
+                super().__init__(env)
+                self.options = dict(options or {})
+
+            def reset(self, *, seed=None, options=None):
+                return self.env.reset(
+                    seed=seed, options=self.options if options is None else options
+                )
+
+        return _ResetOptions(env, options)
+
+
+def make_env(
+    env_id: str,
+    seed: int,
+    idx: int = 0,
+    env_kwargs: dict | None = None,
+    reset_options: dict | None = None,
+    render_mode: str | None = None,
+    monitor: bool = True,
+):
+    """A thunk that builds env number ``idx`` of a run: ``gymnasium.make(env_id,
+    **env_kwargs)``, :class:`ResetOptions`, and SB3's ``Monitor`` (``monitor``); its action
+    space is seeded with ``seed + idx`` (the env itself is seeded by its first
+    ``reset(seed=seed + idx)``, as ``DummyVecEnv.seed(seed)`` does)."""
+
+    def thunk():
+        gymnasium = _gym()
+
+        env = gymnasium.make(env_id, render_mode=render_mode, **(env_kwargs or {}))
+        env = ResetOptions(env, reset_options)
+        if monitor:
+            from stable_baselines3.common.monitor import Monitor
+
+            env = Monitor(env)
+        env.action_space.seed(seed + idx)
+        return env
+
+    return thunk
+
+
+def _sb3_native(env_id, n_envs, seed, env_kwargs, reset_options):
+    """The native vector env through :class:`envs.sb3.SB3VecEnv`, resetting with
+    ``reset_options`` (the native env keeps them for its autoresets)."""
+    from envs.sb3 import SB3VecEnv
+
+    gymnasium = _gym()
+
+    class _SB3VecEnvWithOptions(SB3VecEnv):
+        def __init__(self, venv, options):
+            super().__init__(venv)
+            self.reset_options = dict(options or {}) or None
+
+        def reset(self):
+            obs, _ = self.venv.reset(seed=self._seed, options=self.reset_options)
+            self._seed = None
+            return obs
+
+    venv = gymnasium.make_vec(
+        env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **(env_kwargs or {})
+    )
+    out = _SB3VecEnvWithOptions(venv, reset_options)
+    out.seed(seed)
+    return out
+
+
+def normalize_kwargs(cfg: dict, gamma: float) -> dict | None:
+    """VecNormalize arguments of a resolved config (None: no normalization)."""
+    norm = cfg.get("normalize", False)
+    if norm is False:
+        return None
+    kw = {} if norm is True else dict(norm)
+    kw.setdefault("gamma", gamma)
+    return kw
+
+
+def make_vec_env(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict | None = None,
+    reset_options: dict | None = None,
+    batched: bool = True,
+    normalize: dict | None = None,
+    training: bool = True,
+):
+    """The SB3 ``VecEnv`` of a run: native batched (``batched``) or ``DummyVecEnv``, then
+    ``VecMonitor``, then ``VecNormalize(**normalize)`` when ``normalize`` is a dict
+    (``training=False`` freezes its statistics and returns raw rewards).
+
+    Env arguments are checked by the env (``ValueError`` naming the argument); an argument
+    the env does not take is a ``ValueError`` too.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+
+    from .config import check_env_id
+
+    check_env_id(env_id)
+    try:
+        if batched:
+            venv = _sb3_native(env_id, n_envs, seed, env_kwargs, reset_options)
+        else:
+            venv = DummyVecEnv(
+                [
+                    make_env(env_id, seed, i, env_kwargs, reset_options, monitor=False)
+                    for i in range(n_envs)
+                ]
+            )
+            venv.seed(seed)
+    except TypeError as exc:
+        raise ValueError(
+            f"env_kwargs {sorted(env_kwargs or {})} are not all arguments of {env_id}: {exc}"
+        ) from None
+    venv = VecMonitor(venv)
+    if normalize is not None:
+        venv = VecNormalize(
+            venv,
+            training=training,
+            norm_reward=normalize.get("norm_reward", True) and training,
+            **{k: v for k, v in normalize.items() if k != "norm_reward"},
+        )
+    return venv

@@ -1,0 +1,301 @@
+"""Trained policies without torch: the actor's MLP in numpy, and the policies the project ships.
+
+:func:`export_policy` writes a trained SB3 model's deterministic actor (PPO: the policy
+network and the action head, actions clipped to the action space; SAC and TD3: the actor,
+``tanh``-squashed and rescaled to the action space) and the ``VecNormalize`` observation
+statistics to one small ``.npz``. :class:`NumpyPolicy` reads it and evaluates
+
+.. math::
+
+    \\hat o = \\mathrm{clip}\\big((o - \\mu) / \\sqrt{\\sigma^2 + \\epsilon}, -c, c\\big),
+    \\qquad h_{k+1} = f_k(W_k h_k + b_k), \\qquad a = g(h_L)
+
+in float32 (as torch does): the same action as ``model.predict(normalized obs,
+deterministic=True)`` up to round-off (tested).
+
+:func:`load_shipped_policy` returns the shipped policy of an env id (``training/policies/
+<task>.npz``) as a callable ``obs -> action``, or None when the project ships none;
+``rodsleeve demo`` runs it (through :func:`envs.policies.best_policy`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+import numpy as np
+
+__all__ = [
+    "SHIPPED_DIR",
+    "NumpyPolicy",
+    "export_policy",
+    "load_shipped_policy",
+    "policy_fits_env",
+    "shipped_policy_path",
+    "shipped_scene",
+]
+
+SHIPPED_DIR = pathlib.Path(__file__).parent / "policies"
+_FORMAT = 1
+
+_ACTIVATIONS = {
+    "tanh": np.tanh,
+    "relu": lambda x: np.maximum(x, 0.0, dtype=x.dtype),
+    "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0))).astype(x.dtype),
+    "leaky_relu": lambda x: np.where(x > 0, x, 0.01 * x).astype(x.dtype),
+    "identity": lambda x: x,
+}
+
+
+class NumpyPolicy:
+    """A deterministic MLP policy read from an exported ``.npz`` (see the module docstring).
+
+    Call it with one observation ``(obs_dim,)`` or a batch ``(B, obs_dim)``; it returns
+    float32 actions ``(act_dim,)`` or ``(B, act_dim)``. ``meta`` holds the export's
+    description (env id, algorithm, training run, timesteps, results).
+    """
+
+    def __init__(self, path: str | pathlib.Path):
+        self.path = pathlib.Path(path)
+        with np.load(self.path, allow_pickle=False) as z:
+            fmt = int(z["format"])
+            if fmt != _FORMAT:
+                raise ValueError(
+                    f"policy file {str(self.path)!r} has format {fmt}; allowed: {_FORMAT}"
+                )
+            n_layers = int(z["n_layers"])
+            self.weights = [z[f"W{i}"].astype(np.float32) for i in range(n_layers)]
+            self.biases = [z[f"b{i}"].astype(np.float32) for i in range(n_layers)]
+            self.activations = [str(a) for a in z["activations"]]
+            self.obs_mean = z["obs_mean"].astype(np.float64)
+            self.obs_var = z["obs_var"].astype(np.float64)
+            self.normalize = bool(z["normalize"])
+            self.clip_obs = float(z["clip_obs"])
+            self.epsilon = float(z["epsilon"])
+            self.squash = bool(z["squash"])
+            self.act_low = z["act_low"].astype(np.float32)
+            self.act_high = z["act_high"].astype(np.float32)
+            self.meta = json.loads(str(z["meta"]))
+        for a in self.activations:
+            if a not in _ACTIVATIONS:
+                raise ValueError(
+                    f"policy file {str(self.path)!r} has the activation {a!r}; "
+                    f"allowed: {sorted(_ACTIVATIONS)}"
+                )
+        self.obs_dim = self.weights[0].shape[1]
+        self.act_dim = self.weights[-1].shape[0]
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        """VecNormalize's observation normalization (float64, then float32)."""
+        o = np.asarray(obs, dtype=np.float64)
+        if self.normalize:
+            o = np.clip(
+                (o - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon),
+                -self.clip_obs,
+                self.clip_obs,
+            )
+        return o.astype(np.float32)
+
+    def __call__(self, obs) -> np.ndarray:
+        x = self.normalize_obs(obs)
+        single = x.ndim == 1
+        if single:
+            x = x[None, :]
+        if x.shape[1] != self.obs_dim:
+            raise ValueError(f"observation has {x.shape[1]} entries; allowed: {self.obs_dim}")
+        for W, b, act in zip(self.weights, self.biases, self.activations):
+            x = _ACTIVATIONS[act](x @ W.T + b)
+        if self.squash:  # SAC/TD3: tanh output in [-1, 1], rescaled to the space
+            x = self.act_low + 0.5 * (np.tanh(x) + 1.0) * (self.act_high - self.act_low)
+        else:  # PPO: the Gaussian's mean, clipped to the space (SB3's predict)
+            x = np.clip(x, self.act_low, self.act_high)
+        x = x.astype(np.float32)
+        return x[0] if single else x
+
+    @property
+    def n_bytes(self) -> int:
+        return self.path.stat().st_size
+
+
+def _sequential_layers(seq, torch_nn):
+    """(W, b, activation) triples of a torch ``Sequential`` of Linear and activation layers."""
+    names = {
+        torch_nn.Tanh: "tanh",
+        torch_nn.ReLU: "relu",
+        torch_nn.ELU: "elu",
+        torch_nn.LeakyReLU: "leaky_relu",
+    }
+    layers = []
+    for mod in seq:
+        if isinstance(mod, torch_nn.Linear):
+            layers.append(
+                [mod.weight.detach().cpu().numpy(), mod.bias.detach().cpu().numpy(), "identity"]
+            )
+        elif type(mod) in names:
+            if not layers or layers[-1][2] != "identity":
+                raise ValueError(f"cannot export {seq}: an activation without a Linear layer")
+            layers[-1][2] = names[type(mod)]
+        elif isinstance(mod, torch_nn.Flatten | torch_nn.Identity):
+            continue
+        else:
+            raise ValueError(
+                f"cannot export the layer {mod!r}; allowed: Linear, Tanh, ReLU, ELU, LeakyReLU"
+            )
+    return layers
+
+
+def actor_layers(model) -> tuple[list, bool]:
+    """``(layers, squash)`` of the deterministic actor of a PPO, SAC or TD3 model."""
+    from stable_baselines3 import PPO, SAC, TD3
+    from torch import nn
+
+    pol = model.policy
+    if isinstance(model, PPO):
+        if getattr(pol, "squash_output", False) or pol.use_sde:
+            raise ValueError("cannot export a PPO policy with gSDE or squashed output")
+        layers = _sequential_layers(pol.mlp_extractor.policy_net, nn)
+        layers += _sequential_layers([pol.action_net], nn)
+        return layers, False
+    if isinstance(model, SAC):
+        actor = pol.actor
+        if actor.use_sde:
+            raise ValueError("cannot export a SAC policy with gSDE")
+        return _sequential_layers(actor.latent_pi, nn) + _sequential_layers([actor.mu], nn), True
+    if isinstance(model, TD3):
+        seq = list(pol.actor.mu)
+        if not isinstance(seq[-1], nn.Tanh):
+            raise ValueError("cannot export a TD3 actor that does not end in Tanh")  # noqa: TRY004
+        return _sequential_layers(seq[:-1], nn), True
+    raise ValueError(f"cannot export a {type(model).__name__} model; allowed: PPO, SAC, TD3")
+
+
+def export_policy(model, vecnormalize, path: str | pathlib.Path, meta: dict | None = None):
+    """Write ``model``'s deterministic actor and ``vecnormalize``'s observation statistics
+    (None: no normalization) to ``path`` (.npz). Returns the path."""
+    layers, squash = actor_layers(model)
+    space = model.action_space
+    arrays = {
+        "format": np.array(_FORMAT),
+        "n_layers": np.array(len(layers)),
+        "activations": np.array([act for _, _, act in layers]),
+        "squash": np.array(squash),
+        "act_low": np.asarray(space.low, np.float32),
+        "act_high": np.asarray(space.high, np.float32),
+        "meta": np.array(json.dumps(meta or {})),
+    }
+    for i, (W, b, _) in enumerate(layers):
+        arrays[f"W{i}"] = W.astype(np.float32)
+        arrays[f"b{i}"] = b.astype(np.float32)
+    obs_dim = layers[0][0].shape[1]
+    if vecnormalize is not None and vecnormalize.norm_obs:
+        arrays.update(
+            normalize=np.array(True),
+            obs_mean=np.asarray(vecnormalize.obs_rms.mean, np.float64),
+            obs_var=np.asarray(vecnormalize.obs_rms.var, np.float64),
+            clip_obs=np.array(float(vecnormalize.clip_obs)),
+            epsilon=np.array(float(vecnormalize.epsilon)),
+        )
+    else:
+        arrays.update(
+            normalize=np.array(False),
+            obs_mean=np.zeros(obs_dim),
+            obs_var=np.ones(obs_dim),
+            clip_obs=np.array(np.inf),
+            epsilon=np.array(0.0),
+        )
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, **arrays)
+    return path
+
+
+def shipped_policy_path(env_id: str) -> pathlib.Path:
+    """Where the shipped policy of ``env_id`` lives (``training/policies/<task>.npz``)."""
+    from .factory import env_slug
+
+    return SHIPPED_DIR / f"{env_slug(env_id)}.npz"
+
+
+def policy_fits_env(policy: NumpyPolicy, env) -> tuple[bool, str]:
+    """``(fits, reason)``: whether ``env`` is a scene the policy was trained for: the same
+    task, a dynamic model if it was trained on one (``modal`` or ``reference``; a policy
+    trained on the modal model is not valid on the quasistatic one, whose speed limit it
+    does not know), the same ``q``, ``lhat``, ``dt`` and action scales, and the env's tilt
+    inside the trained tilt range."""
+    cfg = env.unwrapped.config
+    meta = policy.meta
+    kw = dict((meta.get("config") or {}).get("env_kwargs") or {})
+    from .factory import env_slug
+
+    if env_slug(meta.get("env_id", "")) != cfg.task:
+        return False, f"trained on {meta.get('env_id')!r}, not the {cfg.task} task"
+    trained_dynamic = kw.get("model", "modal") in ("modal", "reference")
+    if trained_dynamic != cfg.dynamic:
+        return False, (
+            f"trained on the {kw.get('model', 'modal')} model, the env uses the "
+            f"{cfg.model_kind} model"
+        )
+    defaults = {"q": 0.3, "lhat": 0.5, "dt": 0.05, "max_load_rate": 1.0}
+    for key, default in defaults.items():
+        want = float(kw.get(key, default))
+        if abs(getattr(cfg, key) - want) > 1e-12 * max(1.0, abs(want)):
+            return False, f"trained at {key} = {want:g}, the env has {getattr(cfg, key):g}"
+    if cfg.action_dim != policy.act_dim:
+        return False, (
+            f"the policy gives {policy.act_dim} actions, the env takes "
+            f"{cfg.action_dim} (control_load = {cfg.control_load})"
+        )
+    lo, hi = kw.get("alpha_range") or (kw.get("alpha", cfg.alpha),) * 2
+    if not (float(lo) - 1e-9 <= cfg.alpha <= float(hi) + 1e-9):
+        return False, (
+            f"trained for tilts in [{float(lo):.6g}, {float(hi):.6g}] rad, the env "
+            f"has {cfg.alpha:.6g} rad"
+        )
+    if cfg.task == "track":
+        per = kw.get("reference_period", 20.0)
+        plo, phi = (per, per) if np.ndim(per) == 0 else (float(per[0]), float(per[1]))
+        elo, ehi = cfg.reference_period
+        if not (plo - 1e-9 <= elo and ehi <= phi + 1e-9):
+            return False, (
+                f"trained for reference periods in [{plo:g}, {phi:g}] T0, the env "
+                f"has [{elo:g}, {ehi:g}] T0"
+            )
+    return True, "fits"
+
+
+def shipped_scene(env_id: str) -> dict | None:
+    """The nominal env arguments of the shipped policy of ``env_id`` (its training
+    ``env_kwargs`` with the randomization ranges replaced by their midpoints and without
+    the reward weights), so that a caller can build an env the policy fits: e.g.
+    ``gymnasium.make(env_id, **shipped_scene(env_id))``. None when none is shipped."""
+    from .factory import env_slug
+
+    path = shipped_policy_path(env_id)
+    if not path.is_file():
+        return None
+    kw = dict((NumpyPolicy(path).meta.get("config") or {}).get("env_kwargs") or {})
+    kw.pop("reward_weights", None)
+    if "alpha" in kw and "tilt_range" not in kw and env_slug(env_id) == "tilt":
+        # the trained tilt range: the env's default (alpha - 10 deg, alpha) at the trained alpha
+        kw["tilt_range"] = [float(kw["alpha"]) - math.radians(10.0), float(kw["alpha"])]
+    rng = kw.pop("alpha_range", None)
+    if rng is not None:
+        kw["alpha"] = 0.5 * (float(rng[0]) + float(rng[1]))
+    for key in ("reference_period", "reference_amplitude"):
+        if key in kw and np.ndim(kw[key]):
+            kw[key] = 0.5 * (float(kw[key][0]) + float(kw[key][1]))
+    return kw
+
+
+def load_shipped_policy(env_id: str, env=None):
+    """The shipped trained policy of ``env_id`` as a callable ``obs -> action`` (a
+    :class:`NumpyPolicy`; no torch needed), or None when the project ships none, or, with
+    ``env`` given, when ``env`` is not a scene it was trained for (:func:`policy_fits_env`)."""
+    path = shipped_policy_path(env_id)
+    if not path.is_file():
+        return None
+    policy = NumpyPolicy(path)
+    if env is not None and not policy_fits_env(policy, env)[0]:
+        return None
+    return policy
