@@ -14,10 +14,12 @@ at least the env's fastest); a model's error is its largest over the applicable 
 worst measured scene), its cost the largest too. The cheapest model whose error is at most
 the tolerance is chosen; when no row applies or none meets the tolerance, the reference.
 
-With the built-in table at the default scene: ``tolerance = 1e-3`` gives the modal model with
-N = 4 and ``substep_scale = 0.05`` (worst error 1.1e-4 lbar); 2e-2 gives N = 3 at the
-default ``substep_scale = 0.25`` (1.7e-2); 0.3 gives the quasistatic model (0.24: its error
-is the whole dynamic response).
+With the shipped measured table at the default scene (docs/envs.md lists the choices):
+``tolerance = 1e-3`` gives N = 4 with ``substep_scale = 0.05``, 1e-2 gives N = 3 with 0.3,
+0.5 the quasistatic model. With the built-in table at the default scene: ``tolerance =
+1e-3`` gives the modal model with N = 4 and ``substep_scale = 0.05`` (worst error 1.1e-4
+lbar); 2e-2 gives N = 3 at the default ``substep_scale = 0.25`` (1.7e-2); 0.3 gives the
+quasistatic model (0.24: its error is the whole dynamic response).
 
 Note on the reference of the table: N = 16 with ``substep_scale = 0.05``; the modal rows at
 the same ``substep_scale`` share its time-stepping error, which the sequence 0.25 -> 0.1 ->
@@ -31,14 +33,28 @@ import math
 import pathlib
 from dataclasses import dataclass
 
-__all__ = ["ModelChoice", "choose_model", "load_table", "measure_table", "BUILTIN_TABLE",
-           "TABLE_PATH"]
+__all__ = [
+    "BUILTIN_TABLE",
+    "TABLE_PATH",
+    "ModelChoice",
+    "choose_model",
+    "load_table",
+    "measure_table",
+]
 
 TABLE_PATH = pathlib.Path(__file__).parent / "data" / "model_errors.json"
 
+
 def _row(model, n_modes, substep_scale, dt, ramp_time, error, cost_us):
-    return dict(model=model, n_modes=n_modes, substep_scale=substep_scale, dt=dt,
-                ramp_time=ramp_time, error=error, cost_us=cost_us)
+    return {
+        "model": model,
+        "n_modes": n_modes,
+        "substep_scale": substep_scale,
+        "dt": dt,
+        "ramp_time": ramp_time,
+        "error": error,
+        "cost_us": cost_us,
+    }
 
 
 #: Measured by ``measure_table(modes=(3, 4, 6))`` (see docs/envs.md for the machine and run):
@@ -47,36 +63,36 @@ def _row(model, n_modes, substep_scale, dt, ramp_time, error, cost_us):
 #: reference N = 16, substep_scale = 0.05.
 #: Columns: (model, n_modes, substep_scale, dt [T0], ramp_time [T0], error [lbar], cost_us).
 BUILTIN_TABLE: list = [
-    _row('quasistatic', 0, 0, 0.05, 5, 0.242, 2.6),
-    _row('modal', 3, 0.25, 0.05, 5, 0.0166, 22.3),
-    _row('modal', 3, 0.1, 0.05, 5, 0.00419, 35.8),
-    _row('modal', 3, 0.05, 0.05, 5, 0.00355, 53),
-    _row('modal', 4, 0.25, 0.05, 5, 0.0131, 23.8),
-    _row('modal', 4, 0.1, 0.05, 5, 0.000576, 39.2),
-    _row('modal', 4, 0.05, 0.05, 5, 0.000106, 64.6),
-    _row('modal', 6, 0.25, 0.05, 5, 0.0132, 30.7),
-    _row('modal', 6, 0.1, 0.05, 5, 0.000588, 51.8),
-    _row('modal', 6, 0.05, 0.05, 5, 4.63e-06, 85.3),
-    _row('quasistatic', 0, 0, 0.05, 10, 0.11, 2.71),
-    _row('modal', 3, 0.25, 0.05, 10, 0.0123, 38.6),
-    _row('modal', 3, 0.1, 0.05, 10, 0.00467, 83.7),
-    _row('modal', 3, 0.05, 0.05, 10, 0.00349, 136),
-    _row('modal', 4, 0.25, 0.05, 10, 0.0119, 45.4),
-    _row('modal', 4, 0.1, 0.05, 10, 0.00185, 80.7),
-    _row('modal', 4, 0.05, 0.05, 10, 6.07e-05, 168),
-    _row('modal', 6, 0.25, 0.05, 10, 0.0119, 77.1),
-    _row('modal', 6, 0.1, 0.05, 10, 0.00182, 123),
-    _row('modal', 6, 0.05, 0.05, 10, 4.17e-06, 176),
-    _row('quasistatic', 0, 0, 0.05, 20, 0.0516, 2.3),
-    _row('modal', 3, 0.25, 0.05, 20, 0.00285, 70.7),
-    _row('modal', 3, 0.1, 0.05, 20, 0.00288, 135),
-    _row('modal', 3, 0.05, 0.05, 20, 0.00267, 259),
-    _row('modal', 4, 0.25, 0.05, 20, 0.00312, 79),
-    _row('modal', 4, 0.1, 0.05, 20, 0.00194, 158),
-    _row('modal', 4, 0.05, 0.05, 20, 8.52e-05, 307),
-    _row('modal', 6, 0.25, 0.05, 20, 0.00312, 114),
-    _row('modal', 6, 0.1, 0.05, 20, 0.00193, 212),
-    _row('modal', 6, 0.05, 0.05, 20, 9.63e-05, 372),
+    _row("quasistatic", 0, 0, 0.05, 5, 0.242, 2.6),
+    _row("modal", 3, 0.25, 0.05, 5, 0.0166, 22.3),
+    _row("modal", 3, 0.1, 0.05, 5, 0.00419, 35.8),
+    _row("modal", 3, 0.05, 0.05, 5, 0.00355, 53),
+    _row("modal", 4, 0.25, 0.05, 5, 0.0131, 23.8),
+    _row("modal", 4, 0.1, 0.05, 5, 0.000576, 39.2),
+    _row("modal", 4, 0.05, 0.05, 5, 0.000106, 64.6),
+    _row("modal", 6, 0.25, 0.05, 5, 0.0132, 30.7),
+    _row("modal", 6, 0.1, 0.05, 5, 0.000588, 51.8),
+    _row("modal", 6, 0.05, 0.05, 5, 4.63e-06, 85.3),
+    _row("quasistatic", 0, 0, 0.05, 10, 0.11, 2.71),
+    _row("modal", 3, 0.25, 0.05, 10, 0.0123, 38.6),
+    _row("modal", 3, 0.1, 0.05, 10, 0.00467, 83.7),
+    _row("modal", 3, 0.05, 0.05, 10, 0.00349, 136),
+    _row("modal", 4, 0.25, 0.05, 10, 0.0119, 45.4),
+    _row("modal", 4, 0.1, 0.05, 10, 0.00185, 80.7),
+    _row("modal", 4, 0.05, 0.05, 10, 6.07e-05, 168),
+    _row("modal", 6, 0.25, 0.05, 10, 0.0119, 77.1),
+    _row("modal", 6, 0.1, 0.05, 10, 0.00182, 123),
+    _row("modal", 6, 0.05, 0.05, 10, 4.17e-06, 176),
+    _row("quasistatic", 0, 0, 0.05, 20, 0.0516, 2.3),
+    _row("modal", 3, 0.25, 0.05, 20, 0.00285, 70.7),
+    _row("modal", 3, 0.1, 0.05, 20, 0.00288, 135),
+    _row("modal", 3, 0.05, 0.05, 20, 0.00267, 259),
+    _row("modal", 4, 0.25, 0.05, 20, 0.00312, 79),
+    _row("modal", 4, 0.1, 0.05, 20, 0.00194, 158),
+    _row("modal", 4, 0.05, 0.05, 20, 8.52e-05, 307),
+    _row("modal", 6, 0.25, 0.05, 20, 0.00312, 114),
+    _row("modal", 6, 0.1, 0.05, 20, 0.00193, 212),
+    _row("modal", 6, 0.05, 0.05, 20, 9.63e-05, 372),
 ]
 
 
@@ -99,10 +115,15 @@ def load_table():
     return list(BUILTIN_TABLE), "builtin"
 
 
-def choose_model(tolerance: float, *, dt: float, ramp_time: float) -> ModelChoice:
+def choose_model(tolerance: float, *, dt: float, ramp_time: float, rows=None) -> ModelChoice:
+    """The cheapest model within ``tolerance`` (module docstring); ``rows``: a table to use
+    instead of :func:`load_table`'s (the benchmark uses it to document the choices)."""
     from .base import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
 
-    rows, source = load_table()
+    if rows is None:
+        rows, source = load_table()
+    else:
+        source = "given"
     groups: dict = {}
     for r in rows:
         if abs(r["dt"] - dt) > 1e-12 * max(dt, 1.0) or r["ramp_time"] < ramp_time - 1e-12:
@@ -112,15 +133,23 @@ def choose_model(tolerance: float, *, dt: float, ramp_time: float) -> ModelChoic
         groups[key] = (max(err, r["error"]), max(cost, r["cost_us"]))
     ok = [(cost, key, err) for key, (err, cost) in groups.items() if err <= tolerance]
     if not ok:
-        return ModelChoice("reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE, math.nan,
-                           math.nan, source)
+        return ModelChoice(
+            "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE, math.nan, math.nan, source
+        )
     cost, key, err = min(ok)
     return ModelChoice(key[0], key[1], key[2], err, cost, source)
 
 
-def measure_table(dt: float = 0.05, ramp_times=(5.0, 10.0, 20.0), modes=(2, 3, 4, 6, 8),
-                  substep_scales=(0.25, 0.1, 0.05), q: float = 0.3, alpha_deg: float = 20.0,
-                  lhat: float = 0.5, damping: float = 0.05):
+def measure_table(
+    dt: float = 0.05,
+    ramp_times=(5.0, 10.0, 20.0),
+    modes=(2, 3, 4, 6, 8),
+    substep_scales=(0.25, 0.1, 0.05),
+    q: float = 0.3,
+    alpha_deg: float = 20.0,
+    lhat: float = 0.5,
+    damping: float = 0.05,
+):
     """Measure the error table (printed as JSON rows): every model against the reference."""
     import time
 
@@ -141,7 +170,7 @@ def measure_table(dt: float = 0.05, ramp_times=(5.0, 10.0, 20.0), modes=(2, 3, 4
         st = np.zeros(2 * (N + 1))
         w = make_work(mod)
         pg = 0.95 / math.cos(a)
-        n = int(round(1.5 * T / dt))
+        n = round(1.5 * T / dt)
         tips = np.full((n, 2), np.nan)
         buf = np.empty(2)
         t0 = time.perf_counter()
@@ -171,15 +200,33 @@ def measure_table(dt: float = 0.05, ramp_times=(5.0, 10.0, 20.0), modes=(2, 3, 4
             qtips[i] = (1.0 + st[qs.QS_U1], st[qs.QS_U2])
         cost = (time.perf_counter() - t0) / n * 1e6
         err = float(np.nanmax(np.hypot(*(qtips - ref).T)))
-        rows.append(dict(model="quasistatic", n_modes=0, substep_scale=0.0, dt=dt, ramp_time=T,
-                         error=err, cost_us=cost))
+        rows.append(
+            {
+                "model": "quasistatic",
+                "n_modes": 0,
+                "substep_scale": 0.0,
+                "dt": dt,
+                "ramp_time": T,
+                "error": err,
+                "cost_us": cost,
+            }
+        )
         for N in modes:
             for sigma in substep_scales:
                 run(N, sigma, T)  # compile and warm up
                 tips, cost = run(N, sigma, T)
                 err = float(np.nanmax(np.hypot(*(tips - ref).T)))
-                rows.append(dict(model="modal", n_modes=N, substep_scale=sigma, dt=dt,
-                                 ramp_time=T, error=err, cost_us=cost))
+                rows.append(
+                    {
+                        "model": "modal",
+                        "n_modes": N,
+                        "substep_scale": sigma,
+                        "dt": dt,
+                        "ramp_time": T,
+                        "error": err,
+                        "cost_us": cost,
+                    }
+                )
     return rows
 
 

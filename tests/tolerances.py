@@ -97,11 +97,12 @@ MODEL_ENERGY_RATE = 1e-7
 #: relative (issue bound; the shooting is accurate to ~1e-7, measured agreement ~5e-8).
 MODEL_FREQ_REL = 1e-4
 #: slow damped ramps along the oracle's loading path, u2 and l_in [lbar] (issue bound;
-#: measured 1e-4..3e-4: the quasi-static lag c v / omega_1^2 of the ramp used).
+#: measured 3e-5 at alpha = 20 deg, 2.6e-4 at 35 deg with N = 6: the quasi-static lag
+#: c v / omega_1^2 of the ramp used).
 MODEL_SLOW_RAMP = 1e-3
 #: relative energy drift over 100 fundamental periods at constant load without damping:
-#: reference integrator (DOP853, rtol 1e-9; measured ~4e-12) and env integrator at its
-#: defaults (measured ~1e-7), both relative to |E(0)| (issue bounds).
+#: reference integrator (DOP853, rtol 1e-9, N = 2; measured 4.7e-12) and env integrator at
+#: its defaults (N = 3; measured 1.5e-6), both relative to |E(0)| (issue bounds).
 MODEL_DRIFT_REFERENCE = 1e-8
 MODEL_DRIFT_ENV = 1e-4
 #: exact limits: the straight rod's axial frequency (relative; the discrete model is exact
@@ -125,17 +126,56 @@ MODEL_STRAIGHT_ABS = 1e-12
 MODEL_AXIAL_MOTION = 1e-6
 #: the FE reference trajectories (tests/data/README.md), t <= 5, per column l_in / x_tip /
 #: y_tip [lbar]: the FE accuracy stated there plus 5e-5 for our converged model
-#: (step: FE 5e-5 / 1e-4 / 2e-4, measured 3.4e-5 / 9.0e-5 / 1.5e-4; ramp: FE 3e-5 / 3e-5 /
-#: 7e-5, measured 1.5e-5 / 1.4e-5 / 2.1e-5).
+#: (step: FE 5e-5 / 1e-4 / 2e-4, measured 3.6e-5 / 8.8e-5 / 1.4e-4 at N = 12; ramp: FE
+#: 3e-5 / 3e-5 / 7e-5, measured 1.5e-5 / 1.4e-5 / 2.1e-5).
 MODEL_FE_STEP = (1e-4, 1.5e-4, 2.5e-4)
 MODEL_FE_RAMP = (8e-5, 8e-5, 1.2e-4)
 #: the env integrator at tight settings against scipy's DOP853 on the same equations
-#: (both converged; measured ~1e-9).
+#: (both converged; measured 8e-9).
 MODEL_GAUSS_VS_IVP = 1e-7
 #: the env integrator at its defaults on the standard scene (q = 0.3, alpha = 20 deg,
 #: lhat = 0.5, c = 0.05, p 0 -> 0.9 over 20 T0, dt = 0.05) against the converged model, tip
-#: [lbar] (issue bound; measured 3.2e-4 at N = 4).
+#: [lbar] (issue bound; measured 1.3e-4 at the default N = 3, 3.3e-4 at N = 4).
 MODEL_ENV_STANDARD_TIP = 1e-3
 #: power-balance error of damped / turning-load runs (trapezoidal rule on dt = 0.01 grids:
 #: ~ dt^2 x rates; measured ~1e-6).
 MODEL_POWER_BALANCE = 1e-4
+
+# --- training (issue 5) --------------------------------------------------------------------
+#: the numpy export of an SB3 actor against the SB3 policy's deterministic action (both
+#: float32 MLPs with [-1, 1] outputs; only the summation order of the matrix products
+#: differs: ~1e-7 per layer; measured <= 4.2e-7 for the shipped policies against their runs).
+POLICY_NUMPY_VS_SB3 = 1e-5
+#: issue 5's acceptance: the agent's time to restabilize is at least this fraction shorter
+#: than that of the best constant-rate ramp (a requirement, not a numerical tolerance).
+RESTABILIZE_SPEEDUP_MIN = 0.30
+#: Track at a 5 T0 reference: the shipped agent's mean tracking error is at most this
+#: fraction of the open-loop oracle schedule's (the issue asks for "beats", i.e. < 1; the
+#: margin 0.5 is stated so that a marginal win does not pass; measured 0.058).
+TRACK_AGENT_OVER_OPEN_LOOP = 0.5
+
+# --- benchmarks (issue 6) ----------------------------------------------------------------
+#: the convergence rates docs/benchmarks.md states for the error figures of `rodsleeve bench`
+#: (they must equal dynamics.bench_speed_error.RATE_CLAIMS, tested). In N (the fine series:
+#: each N at its scene's reference substeps, against the reference): spectral on the smooth
+#: scenes, at least this factor per two added modes where the error at N is above
+#: BENCH_MODES_FLOOR x the factor (the floor: the comparison's own error, ~1e-6). Measured
+#: (full run of docs/benchmarks.md) 11x-324x, the least near_insertion N = 4 -> 6 (11x; the
+#: quick run does not measure that scene's series), in the quick run 32x-226x; after the step
+#: load (every mode excited): algebraic, at least this factor per doubling of N from N = 4 on
+#: (measured 18x from N = 4 to 8, 15x from 5 to 10, 8.2x from 6 to 12; 2.3x from N = 2 to 4,
+#: before the asymptotic range).
+BENCH_MODES_FACTOR_PER_TWO = 10.0
+BENCH_MODES_FLOOR = 3e-6
+BENCH_MODES_STEP_FACTOR_PER_DOUBLING = 4.0
+#: in the time step (N = 4, Newton tolerance 1e-12, against N = 4 at substeps 0.0005 L^2):
+#: each halving of the substep scale from 0.05 to 0.0125 gains at least this factor, and the
+#: two halvings together at least the second (about h^2: two-stage Gauss converges at its
+#: stage order while the higher Ritz modes are unresolved; measured per halving 1.7x-6.8x,
+#: together 12x-18x on slow_ramp, fast_ramp, ejecting, the scenes the quick run tests; not
+#: claimed after the step load: 2.0x and 2.8x, 5.5x together, in the full run).
+BENCH_SUBSTEP_FACTOR_PER_HALVING = 1.5
+BENCH_SUBSTEP_FACTOR_TWO_HALVINGS = 8.0
+#: without substeps (h = dt), dt 0.05 -> 0.025 on fast_ramp and ejecting (measured 8.4x and
+#: 7.9x).
+BENCH_DT_FACTOR_LAST_HALVING = 4.0
