@@ -688,6 +688,26 @@ def step_dyn_batch(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi
                                         work[b], obs[b], info[b])
 
 
+@numba.njit(cache=True)
+def step_qs_rows(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
+    """:func:`step_qs_batch` in one thread: for small batches, where waking the worker
+    threads costs more than the steps (same arguments, same results)."""
+    for b in range(actions.shape[0]):
+        if not skip[b]:
+            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
+
+
+@numba.njit(cache=True)
+def step_dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
+                  phi_tip, settings, work, obs, info, outcome, skip):
+    """:func:`step_dyn_batch` in one thread (small batches; same arguments, same results)."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    for b in range(actions.shape[0]):
+        if not skip[b]:
+            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
+                                        work[b], obs[b], info[b])
+
+
 @numba.njit(cache=True, parallel=True)
 def reset_batch(mask, cfg, est, tab, bounds, obs, info, outcome):
     """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""

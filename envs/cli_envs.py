@@ -24,8 +24,9 @@ def add_env_parsers(subparsers) -> None:
     p.add_argument("--model", default="modal",
                    choices=("quasistatic", "modal", "reference", "auto"), help="fidelity")
     p.add_argument("--alpha-deg", type=float, default=None, help="tilt [deg] (default: the "
-                   "task's)")
-    p.add_argument("--q", type=float, default=0.3, help="stiffness ratio q")
+                   "scene of the shipped policy, else the task's)")
+    p.add_argument("--q", type=float, default=None, help="stiffness ratio q (default: the "
+                   "scene of the shipped policy, else 0.3)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="demo_out", help="output folder")
     p.add_argument("--frames", type=int, default=80, help="frames in the GIF (at most)")
@@ -48,8 +49,12 @@ def run_demo(args: argparse.Namespace) -> int:
     from .policies import best_policy
 
     frames_max = check_int("frames", args.frames, 2, 1000)
-    kwargs = dict(model=args.model, q=check_real("q", args.q, 0.0, 1.0, low_open=True,
-                                                    high_open=True))
+    # the scene the shipped policy was trained for (e.g. Track's fast references, Tilt's
+    # tilt-only control), so that the demo shows the trained agent; the flags override it
+    kwargs = _shipped_scene(args.env)
+    kwargs["model"] = args.model
+    if args.q is not None:
+        kwargs["q"] = check_real("q", args.q, 0.0, 1.0, low_open=True, high_open=True)
     if args.alpha_deg is not None:
         kwargs["alpha"] = math.radians(check_real("alpha_deg", args.alpha_deg, 0.0, 90.0,
                                                   unit="deg"))
@@ -106,6 +111,16 @@ def run_demo(args: argparse.Namespace) -> int:
         print(f"  wrote {gif} and {png} ({summary['wall_s']:.1f} s)")
     env.close()
     return 0
+
+
+def _shipped_scene(env_id: str) -> dict:
+    """The env arguments of the shipped policy's scene, or {} (none shipped, or no
+    training package)."""
+    try:
+        from training.policies import shipped_scene
+    except ImportError:
+        return {}
+    return dict(shipped_scene(env_id) or {})
 
 
 def _plot(rows, env, path, env_id):

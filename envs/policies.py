@@ -182,7 +182,7 @@ def best_policy(env, env_id: str):
     except ImportError:
         load_shipped_policy = None
     if load_shipped_policy is not None:
-        pol = load_shipped_policy(env_id)
+        pol = load_shipped_policy(env_id, env=env)
         if pol is not None:
             return pol, "shipped"
     return scripted_policy(env, "oracle"), "scripted (oracle)"

@@ -34,6 +34,12 @@ from .base import EnvConfig
 
 __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
 
+#: Batches of at least this many rods step in numba's parallel loop; smaller ones in one
+#: thread, where waking the worker threads costs more than it saves (measured on 2 cores,
+#: Restabilize: 1 to 16 quasistatic rods 1.2-1.5x faster in one thread, 64 rods 1.35x
+#: slower; the modal model breaks even near 16). Both loops run the same step kernel.
+_PARALLEL_FROM = 16
+
 
 class RodSleeveVectorEnv(VectorEnv):
     """A batch of ``num_envs`` rods of one task; arguments as the single env's."""
@@ -150,11 +156,13 @@ class RodSleeveVectorEnv(VectorEnv):
             self._reset_rows(ar)
         self._skip[:] = ar
         if self.config.dynamic:
-            K.step_dyn_batch(self._act, self._cfg, self._est, self._tab, self._bounds,
+            step = K.step_dyn_batch if self.num_envs >= _PARALLEL_FROM else K.step_dyn_rows
+            step(self._act, self._cfg, self._est, self._tab, self._bounds,
                              *self._margs, self._work, self._obs, self._info, self._outcome,
                              self._skip)
         else:
-            K.step_qs_batch(self._act, self._cfg, self._est, self._tab, self._bounds,
+            step = K.step_qs_batch if self.num_envs >= _PARALLEL_FROM else K.step_qs_rows
+            step(self._act, self._cfg, self._est, self._tab, self._bounds,
                             self._obs, self._info, self._outcome, self._skip)
         self._steps += 1
         terminated = self._outcome != K.OUTCOME_RUNNING
@@ -178,8 +186,9 @@ class RodSleeveVectorEnv(VectorEnv):
         info["outcome"] = out
         if reset or fresh is not None and fresh.any():
             info["p_goal"] = self._cfg[:, K.C_P_GOAL].copy()
+        every = np.ones(self.num_envs, dtype=np.bool_)  # every env has every key
         for key in list(info):
-            info["_" + key] = np.ones(self.num_envs, dtype=np.bool_)
+            info["_" + key] = every
         return info
 
     def render(self):

@@ -70,8 +70,11 @@ def test_same_seed_same_rollout(model):
                                           ("RodSleeve/Restabilize-v0", "modal"),
                                           ("RodSleeve/Tilt-v0", "quasistatic"),
                                           ("RodSleeve/Track-v0", "modal")])
-def test_vector_env_equals_single_envs_with_autoreset(env_id, model):
-    B = 3
+@pytest.mark.parametrize("B", [3, 17])  # the one-thread loop and the parallel loop
+def test_vector_env_equals_single_envs_with_autoreset(env_id, model, B):
+    from envs.vector import _PARALLEL_FROM
+
+    assert (B >= _PARALLEL_FROM) == (B == 17)
     kw = dict(model=model)
     if env_id == "RodSleeve/Track-v0":
         kw["reference_period"] = (4.0, 30.0)

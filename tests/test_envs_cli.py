@@ -22,6 +22,21 @@ def test_demo_writes_gif_and_plot(tmp_path, capsys):
     assert im.size == (400, 400) and im.n_frames >= 2
 
 
+@pytest.mark.parametrize("env_id, ok", [("RodSleeve/Restabilize-v0", "success"),
+                                         ("RodSleeve/Tilt-v0", "success"),
+                                         ("RodSleeve/Track-v0", "running")])
+def test_demo_runs_the_shipped_agent_on_its_scene(env_id, ok, tmp_path, capsys):
+    """Without scene flags the demo builds the shipped policy's training scene (Tilt: tilt
+    only; Track: fast references), so the trained agent runs, not the scripted fallback;
+    Track has no success, it runs to its time limit."""
+    rc = rodsleeve_cli.main(["demo", "--env", env_id, "--out", str(tmp_path), "--frames",
+                             "4", "--json"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["policy"] == "shipped"
+    assert summary["outcome"] == ok
+
+
 @pytest.mark.parametrize("argv", [["demo", "--q", "2"], ["demo", "--frames", "0"],
                                   ["demo", "--alpha-deg", "40"]])
 def test_demo_bad_arguments_exit_2(argv, tmp_path, capsys):
