@@ -71,6 +71,7 @@ import numpy as np
 from . import integrators as ig
 from . import model as m
 from . import quasistatic as qs
+from .simulation import exit_events
 from .validation import check_choice, check_int, check_real
 
 __all__ = [
@@ -327,6 +328,25 @@ class Run:
         return f"{self.model} {self.method} N={self.n_modes} rtol={self.rtol:g}"
 
 
+def _timed_runs(build, go, reps: int, time_budget_s: float, memory: bool):
+    """``(best wall time [s], buffers, peak bytes or None)`` of ``go(build())``: a 2-step run
+    first compiles (or loads the numba cache); the first full run is traced by ``tracemalloc``
+    when ``memory`` (tracing does not slow a numba loop; it builds its buffers inside the
+    traced region); repeats reuse its buffers until ``reps`` runs or ``time_budget_s``."""
+    go(build(2))
+    walls, holder = [], []
+
+    def first():
+        holder.append(build())
+        walls.append(go(holder[0]))
+
+    peak = _peak_bytes(first) if memory else first()
+    bufs = holder[0]
+    while len(walls) < reps and sum(walls) < time_budget_s:
+        walls.append(go(bufs))
+    return min(walls), bufs, peak
+
+
 def _peak_bytes(fn) -> int:
     """Peak traced memory of ``fn()`` [bytes] (``tracemalloc``: Python objects and numpy
     buffers; memory allocated by compiled numba code outside numpy is not traced)."""
@@ -410,19 +430,7 @@ def run_modal(
         result[0], result[1] = int(st), int(k)
         return w
 
-    go(build(2))  # compile (or load the numba cache)
-    walls, holder = [], []
-
-    def first():
-        holder.append(build())
-        walls.append(go(holder[0]))
-
-    # the first run is traced (tracing does not slow a numba loop); repeats reuse its buffers
-    peak = _peak_bytes(first) if memory else first()
-    bufs = holder[0]
-    while len(walls) < reps and sum(walls) < time_budget_s:
-        walls.append(go(bufs))
-    wall = min(walls)
+    wall, bufs, peak = _timed_runs(build, go, reps, time_budget_s, memory)
     model, _work, _ctl, states, _ = bufs
     status, steps = result
     subs, sweeps = info[1], info[2]
@@ -532,18 +540,7 @@ def run_quasistatic(
         res[0] = int(_qs_rollout(st, targets, scene.alpha, prm, info, states, status))
         return time.perf_counter() - t0
 
-    go(build(2))
-    walls, holder = [], []
-
-    def first():
-        holder.append(build())
-        walls.append(go(holder[0]))
-
-    peak = _peak_bytes(first) if memory else first()
-    bufs = holder[0]
-    while len(walls) < reps and sum(walls) < time_budget_s:
-        walls.append(go(bufs))
-    wall = min(walls)
+    wall, bufs, peak = _timed_runs(build, go, reps, time_budget_s, memory)
     _targets, states, status = bufs
     steps = res[0]
     n = steps + 1
@@ -645,17 +642,7 @@ def run_ivp(
         m.acceleration(y, pload(t) * k_hat, alpha, params, model, work, out)
         return out.copy()
 
-    def ejected(t, y):
-        return y[0] + lhat
-
-    ejected.terminal = True
-    ejected.direction = -1
-
-    def inserted(t, y):
-        return (1.0 - y[0]) - lmin
-
-    inserted.terminal = True
-    inserted.direction = -1
+    ejected, inserted = exit_events(lhat, lmin)
 
     cuts = (
         [0.0] + ([scene.ramp_time] if 0.0 < scene.ramp_time < scene.t_end else []) + [scene.t_end]

@@ -36,6 +36,7 @@ from . import model as _m
 from .validation import check_choice, check_int, check_real
 
 __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
+           "exit_events",
            "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE"]
 
 #: Status codes of a simulation (the same codes as :data:`dynamics.integrators.STATUS_MESSAGES`).
@@ -369,6 +370,23 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress):
                    wall, done, subs, sweeps)
 
 
+def exit_events(lhat: float, min_outside_length: float):
+    """Terminal ``solve_ivp`` events on the state ``y = [l_in, ...]``: ejection (``l_in``
+    falls through ``-lhat``) and full insertion (the outside length ``1 - l_in`` falls
+    through ``min_outside_length``) [lbar]."""
+
+    def ejected(t, y):
+        return y[0] + lhat
+
+    def inserted(t, y):
+        return (1.0 - y[0]) - min_outside_length
+
+    for event in (ejected, inserted):
+        event.terminal = True
+        event.direction = -1
+    return ejected, inserted
+
+
 def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, ivp_method,
                         max_step, progress):
     from scipy.integrate import solve_ivp
@@ -393,15 +411,7 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
             raise _Diverged()
         return out.copy()
 
-    def ejected(t, y):
-        return y[0] + lhat
-    ejected.terminal = True
-    ejected.direction = -1
-
-    def inserted(t, y):
-        return (1.0 - y[0]) - lmin
-    inserted.terminal = True
-    inserted.direction = -1
+    ejected, inserted = exit_events(lhat, lmin)
 
     tgrid = _grid(t_end, dt)
     cuts = [0.0] + [b for b in bps if 0.0 < b < t_end] + [t_end]
