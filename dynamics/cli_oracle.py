@@ -11,6 +11,8 @@ import json
 import math
 import sys
 
+from dynamics.jsonio import dumps
+
 __all__ = ["add_oracle_parsers", "print_table", "emit"]
 
 
@@ -36,30 +38,10 @@ def print_table(rows, headers, file=None):
         print("  ".join(x.rjust(w) for x, w in zip(c, widths)), file=file)
 
 
-def _jsonable(obj):
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        obj = float(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
-
-
 def emit(payload: dict, as_json: bool, table=None):
     """Print ``payload`` as one JSON object, or call ``table()`` for the readable form."""
     if as_json:
-        print(json.dumps(_jsonable(payload)))
+        print(dumps(payload))
     elif table is not None:
         table()
 
@@ -166,7 +148,7 @@ def _run_map(args) -> int:
     payload = {"q": m.q, "alpha_deg": np.degrees(m.alpha), "alpha_max_deg": np.degrees(m.alpha_max),
                "max_deflection": m.max_deflection, "restabilizes": m.restabilizes}
     with open(args.out_json, "w") as fh:
-        json.dump(_jsonable(payload), fh)
+        fh.write(dumps(payload))
     from .figures import plot_map
 
     plot_map(m, args.plot)

@@ -20,9 +20,10 @@ exits with status 2; a diverged or failed integration exits with status 1.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
+
+from dynamics.jsonio import dumps
 
 __all__ = ["add_simulate_parser", "run_simulate", "CSV_COLUMNS"]
 
@@ -212,7 +213,7 @@ def run_simulate(args) -> int:
         "out": args.out,
     }
     if args.json:
-        print(json.dumps(summary))
+        print(dumps(summary))
     else:
         fs = res.final_state()
         print(f"{res.message} {res.steps} steps of {dt:g} T0 in {res.wall_time:.3g} s "

@@ -565,7 +565,6 @@ def model_error_rows(speed_error: dict) -> list:
 
 # ============================================================================ running
 def run_bench(args: argparse.Namespace) -> int:
-    import json
     import sys
     import time
 
@@ -613,7 +612,9 @@ def run_bench(args: argparse.Namespace) -> int:
     if se:
         se.pop("_reference_runs", None)
     if args.json:
-        print(json.dumps(res, default=_json_default))
+        from dynamics.jsonio import dumps
+
+        print(dumps(res, default=_json_default))
     else:
         print_all(res)
     if args.out or args.write_docs:
@@ -751,7 +752,9 @@ def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
         if "speed_error" in res:
             table.write_text(json.dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
         if raw is not None:
-            raw.write_text(json.dumps(res, default=_json_default))
+            from dynamics.jsonio import dumps
+
+            raw.write_text(dumps(res, default=_json_default))
 
 
 # ============================================================================ figures

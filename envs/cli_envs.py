@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 
+from dynamics.jsonio import dumps
+
 __all__ = ["add_env_parsers", "run_demo"]
 
 _IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
@@ -35,7 +37,6 @@ def add_env_parsers(subparsers) -> None:
 
 
 def run_demo(args: argparse.Namespace) -> int:
-    import json
     import math
     import pathlib
     import time
@@ -96,7 +97,7 @@ def run_demo(args: argparse.Namespace) -> int:
                    max_deflection=info["max_deflection"], tracking_error=info["tracking_error"],
                    gif=str(gif), plot=str(png), wall_s=time.perf_counter() - t_wall)
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print(dumps(summary, indent=1))
     else:
         print(f"{args.env} ({cfg.model_kind}, q = {cfg.q:g}, alpha = "
               f"{summary['alpha_deg']:.2f} deg), policy: {policy_name}")

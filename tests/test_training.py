@@ -36,6 +36,15 @@ def _rodsleeve(args, cwd, timeout=600):
     )
 
 
+
+def _strict_json(text):
+    """RFC 8259 JSON: ``NaN``/``Infinity`` (which Python's json writes) are refused."""
+
+    def refuse(name):
+        raise ValueError(f"non-JSON constant {name} in the output")
+
+    return json.loads(text, parse_constant=refuse)
+
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
     """A tiny PPO run on the quasistatic Restabilize, trained in a subprocess."""
@@ -71,7 +80,7 @@ def smoke_run(tmp_path_factory):
         cwd=root,
     )
     assert r.returncode == 0, r.stderr
-    res = json.loads(r.stdout)
+    res = _strict_json(r.stdout)
     return root / "smoke_ppo_s3", res
 
 
@@ -117,7 +126,7 @@ def test_evaluate_and_reload_from_another_folder(smoke_run, tmp_path):
         ["evaluate", str(moved), "--episodes", "3", "--ramp-rates", "3", "--json"], cwd=cwd
     )
     assert r.returncode == 0, r.stderr
-    rep = json.loads(r.stdout)
+    rep = _strict_json(r.stdout)
     assert rep["episodes"] == 3 and rep["env_id"] == RESTAB
     names = [b["name"] for b in rep["baselines"]]
     assert "oracle schedule" in names and "full throttle" in names
@@ -465,7 +474,7 @@ def test_compare_writes_a_png(smoke_run, tmp_path, capsys):
     out = tmp_path / "cmp.png"
     rc = rodsleeve_cli.main(["compare", str(smoke_run[0]), "--out", str(out), "--json"])
     assert rc == 0
-    res = json.loads(capsys.readouterr().out)
+    res = _strict_json(capsys.readouterr().out)
     names = [row["name"] for row in res["episodes"]]
     assert names[0].startswith("agent ppo") and "oracle schedule" in names
     assert any(n.startswith("best constant ramp") for n in names)

@@ -11,6 +11,8 @@ import argparse
 import os
 import sys
 
+from dynamics.jsonio import dumps
+
 __all__ = ["add_training_parsers", "run_compare", "run_evaluate", "run_train"]
 
 _IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
@@ -129,7 +131,6 @@ def add_training_parsers(subparsers) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    import json
 
     from .args import DEFAULT_RUN_NAME, TrainArgs
     from .train import train
@@ -151,7 +152,7 @@ def run_train(args: argparse.Namespace) -> int:
     )
     res = train(targs)
     if args.json:
-        print(json.dumps(res.to_dict(), indent=1))
+        print(dumps(res.to_dict(), indent=1))
     else:
         print(
             f"trained {res.algo} on {res.env_id}: {res.timesteps} steps in {res.wall_s:.1f} s "
@@ -166,9 +167,8 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    import json
 
-    from .evaluate import EVAL_SEED, _jsonable, evaluate_run
+    from .evaluate import EVAL_SEED, evaluate_run
 
     rep = evaluate_run(
         args.run_dir,
@@ -180,14 +180,13 @@ def run_evaluate(args: argparse.Namespace) -> int:
         which=args.which,
     )
     if args.json:
-        print(json.dumps(_jsonable(rep.to_dict()), indent=1))
+        print(dumps(rep.to_dict(), indent=1))
     else:
         print("\n".join(rep.summary_lines()))
     return 0
 
 
 def run_compare(args: argparse.Namespace) -> int:
-    import json
 
     from .compare import compare
     from .evaluate import EVAL_SEED
@@ -200,7 +199,7 @@ def run_compare(args: argparse.Namespace) -> int:
         dpi=args.dpi,
     )
     if args.json:
-        print(json.dumps(res, indent=1))
+        print(dumps(res, indent=1))
     else:
         print(f"wrote {res['plot']}")
         for row in res["episodes"]:

@@ -26,12 +26,13 @@ Baselines (:func:`baseline_policies`):
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+
+from dynamics.jsonio import dumps
 
 __all__ = [
     "DEFAULT_RAMP_RATES",
@@ -738,18 +739,7 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
     if write:
         path = pathlib.Path(run_dir) / f"evaluation_{scene}.json"
         with open(path, "w", encoding="utf-8") as fh:
-            json.dump(_jsonable(report.to_dict(per_episode=True)), fh, indent=1)
+            fh.write(dumps(report.to_dict(per_episode=True), indent=1))
     return report
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import yaml
 
+from dynamics.jsonio import dumps
+
 from .args import TrainArgs
 
 __all__ = ["TrainResult", "resolve_run_config", "train"]
@@ -358,14 +360,7 @@ def _train(args: TrainArgs) -> TrainResult:
         best_tracking_error=float(best[5]),
     )
     with open(run_dir / "train_result.json", "w", encoding="utf-8") as fh:
-        json.dump(
-            {
-                k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in result.to_dict().items()
-            },
-            fh,
-            indent=1,
-        )
+        fh.write(dumps(result.to_dict(), indent=1))
     if args.export:
         export_run(run_dir)
     venv.close()
