@@ -181,7 +181,8 @@ class RodSleeveVectorEnv(VectorEnv):
                                                                              fresh=ar)
 
     def _infos(self, reset: bool, fresh=None) -> dict:
-        info = {key: self._info[:, i].copy() for i, key in enumerate(K.INFO_KEYS)}
+        columns = self._info.T.copy()  # one copy; each key a contiguous row of it
+        info = dict(zip(K.INFO_KEYS, columns))
         out = self._outcome.copy()
         info["outcome"] = out
         if reset or fresh is not None and fresh.any():
