@@ -141,7 +141,8 @@ def test_hard_ramp_to_full_insertion():
                        t_end=60.0)
     _no_nan(res)
     assert res.status == 1 and res.events[0].kind == "fully_inserted"
-    assert 1.0 - res.l_in[-1] <= m.DEFAULT_SETTINGS["min_outside_length"]
+    outside_length = 1.0 - res.l_in[-1]
+    assert outside_length <= m.DEFAULT_SETTINGS["min_outside_length"]
     assert res.p[-1] < 1.0 / math.cos(ALPHA20)       # reached before the closed form's limit
 
 
