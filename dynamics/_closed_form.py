@@ -22,6 +22,7 @@ import math
 import numba
 import numpy as np
 
+from ._roots import brent_step
 from .elliptic import carlson_rd, carlson_rf
 
 FOUR_27 = 4.0 / 27.0
@@ -201,47 +202,9 @@ def brent_root(kind, a, b, fa, fb, alpha, k_hat, p, target, xtol):
     d = b - a
     e = d
     for _ in range(200):
-        if (fb > 0.0) == (fc > 0.0):
-            c = a
-            fc = fa
-            d = b - a
-            e = d
-        if abs(fc) < abs(fb):
-            a, b, c = b, c, b
-            fa, fb, fc = fb, fc, fb
-        tol = 2.0 * 2.2e-16 * abs(b) + 0.5 * xtol
-        m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0.0:
+        a, b, c, fa, fb, fc, d, e, done = brent_step(a, b, c, fa, fb, fc, d, e, 0.0, xtol)
+        if done:
             return b
-        if abs(e) >= tol and abs(fa) > abs(fb):
-            s = fb / fa
-            if a == c:
-                pp = 2.0 * m * s
-                qq = 1.0 - s
-            else:
-                qa = fa / fc
-                r = fb / fc
-                pp = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0))
-                qq = (qa - 1.0) * (r - 1.0) * (s - 1.0)
-            if pp > 0.0:
-                qq = -qq
-            else:
-                pp = -pp
-            if 2.0 * pp < min(3.0 * m * qq - abs(tol * qq), abs(e * qq)):
-                e = d
-                d = pp / qq
-            else:
-                d = m
-                e = m
-        else:
-            d = m
-            e = m
-        a = b
-        fa = fb
-        if abs(d) > tol:
-            b += d
-        else:
-            b += tol if m > 0 else -tol
         if kind == 5:  # b is a tilt: G(alpha) - pi^2 q / 4 (restabilization boundary)
             fb = max_fold_function(b)[0] - target
         else:

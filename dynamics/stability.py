@@ -113,6 +113,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ._roots import brent_step
 from .validation import check_int, check_real
 
 __all__ = [
@@ -225,6 +226,22 @@ def _theta_table(lam2, alpha, theta_l, L, n, sin_t, cos_t):
     return th, om
 
 
+@numba.njit(cache=True, inline="always")
+def _pendulum_rk4(chi, om, hh, lam2):
+    """One classical RK4 step ``hh`` of the loop form's elastica ``chi'' = lam2 sin(chi)``
+    (``om = chi'``); returns ``(chi, om)``."""
+    k1t = om
+    k1o = lam2 * math.sin(chi)
+    k2t = om + 0.5 * hh * k1o
+    k2o = lam2 * math.sin(chi + 0.5 * hh * k1t)
+    k3t = om + 0.5 * hh * k2o
+    k3o = lam2 * math.sin(chi + 0.5 * hh * k2t)
+    k4t = om + hh * k3o
+    k4o = lam2 * math.sin(chi + hh * k3t)
+    return (chi + hh * (k1t + 2.0 * k2t + 2.0 * k3t + k4t) / 6.0,
+            om + hh * (k1o + 2.0 * k2o + 2.0 * k3o + k4o) / 6.0)
+
+
 @numba.njit(cache=True)
 def _loop_table(lam2, alpha, gap, L, n, sin_t, cos_t):
     """:func:`_theta_table` near a loop, in the deviation ``chi = pi - alpha - theta``.
@@ -240,16 +257,7 @@ def _loop_table(lam2, alpha, gap, L, n, sin_t, cos_t):
     sin_t[2 * n] = math.sin(alpha + chi)
     cos_t[2 * n] = -math.cos(alpha + chi)
     for j in range(2 * n, 0, -1):
-        k1t = om
-        k1o = lam2 * math.sin(chi)
-        k2t = om + 0.5 * hh * k1o
-        k2o = lam2 * math.sin(chi + 0.5 * hh * k1t)
-        k3t = om + 0.5 * hh * k2o
-        k3o = lam2 * math.sin(chi + 0.5 * hh * k2t)
-        k4t = om + hh * k3o
-        k4o = lam2 * math.sin(chi + hh * k3t)
-        chi += hh * (k1t + 2.0 * k2t + 2.0 * k3t + k4t) / 6.0
-        om += hh * (k1o + 2.0 * k2o + 2.0 * k3o + k4o) / 6.0
+        chi, om = _pendulum_rk4(chi, om, hh, lam2)
         sin_t[j - 1] = math.sin(alpha + chi)
         cos_t[j - 1] = -math.cos(alpha + chi)
     return (math.pi - alpha) - chi, -om
@@ -271,16 +279,7 @@ def _loop_exit(lam2, alpha, gap, L, n):
     chi = gap
     om = 0.0
     for _ in range(n):
-        k1t = om
-        k1o = lam2 * math.sin(chi)
-        k2t = om + 0.5 * hh * k1o
-        k2o = lam2 * math.sin(chi + 0.5 * hh * k1t)
-        k3t = om + 0.5 * hh * k2o
-        k3o = lam2 * math.sin(chi + 0.5 * hh * k2t)
-        k4t = om + hh * k3o
-        k4o = lam2 * math.sin(chi + hh * k3t)
-        chi += hh * (k1t + 2.0 * k2t + 2.0 * k3t + k4t) / 6.0
-        om += hh * (k1o + 2.0 * k2o + 2.0 * k3o + k4o) / 6.0
+        chi, om = _pendulum_rk4(chi, om, hh, lam2)
     return (math.pi - alpha) - chi
 
 
@@ -546,51 +545,9 @@ def _brent(a, b, fa, fb, par, sin_t, cos_t, n, rtol, atol):
     d = b - a
     e = d
     for _ in range(200):
-        if (fb > 0.0) == (fc > 0.0):
-            c = a
-            fc = fa
-            d = b - a
-            e = d
-        if abs(fc) < abs(fb):
-            a = b
-            b = c
-            c = a
-            fa = fb
-            fb = fc
-            fc = fa
-        tol = 2.0 * 2.2e-16 * abs(b) + 0.5 * (rtol * abs(b) + atol)
-        m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0.0:
+        a, b, c, fa, fb, fc, d, e, done = brent_step(a, b, c, fa, fb, fc, d, e, rtol, atol)
+        if done:
             return b, nfev
-        if abs(e) >= tol and abs(fa) > abs(fb):
-            s = fb / fa
-            if a == c:
-                pp = 2.0 * m * s
-                qq = 1.0 - s
-            else:
-                qa = fa / fc
-                r = fb / fc
-                pp = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0))
-                qq = (qa - 1.0) * (r - 1.0) * (s - 1.0)
-            if pp > 0.0:
-                qq = -qq
-            else:
-                pp = -pp
-            if 2.0 * pp < min(3.0 * m * qq - abs(tol * qq), abs(e * qq)):
-                e = d
-                d = pp / qq
-            else:
-                d = m
-                e = m
-        else:
-            d = m
-            e = m
-        a = b
-        fa = fb
-        if abs(d) > tol:
-            b += d
-        else:
-            b += tol if m > 0.0 else -tol
         fb = _shoot(b, par, sin_t, cos_t, n)[0]
         nfev += 1
     return b, nfev
