@@ -131,7 +131,6 @@ def add_training_parsers(subparsers) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
-
     from .args import DEFAULT_RUN_NAME, TrainArgs
     from .train import train
 
@@ -167,7 +166,6 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-
     from .evaluate import EVAL_SEED, evaluate_run
 
     rep = evaluate_run(
@@ -187,7 +185,6 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def run_compare(args: argparse.Namespace) -> int:
-
     from .compare import compare
     from .evaluate import EVAL_SEED
 

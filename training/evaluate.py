@@ -741,5 +741,3 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(dumps(report.to_dict(per_episode=True), indent=1))
     return report
-
-
