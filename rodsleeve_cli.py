@@ -20,7 +20,7 @@ _REGISTRARS = (
     ("dynamics.cli_simulate", "add_simulate_parser"),
     ("envs.cli_envs", "add_env_parsers"),
     ("training.cli_training", "add_training_parsers"),
-    ("envs.cli_bench", "add_bench_parser"),
+    ("benchmarks.cli", "add_bench_parser"),
 )
 
 

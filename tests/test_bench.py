@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from dynamics import bench_speed_error as bse
+from benchmarks import speed_error as bse
 from tests.tolerances import (
     BENCH_DT_FACTOR_LAST_HALVING,
     BENCH_MODES_FACTOR_PER_TWO,
@@ -177,8 +177,8 @@ def test_without_pyelastica_the_peers_report_not_installed(quick, monkeypatch, t
     ``sys.modules`` makes ``find_spec`` return None and ``import elastica`` fail, as when the
     package is absent) the cantilever runs ours only, the target is reported "not
     installed", undecided, and the page and figures are still written."""
-    from dynamics import bench_peers as bp
-    from envs import cli_bench as cb
+    from benchmarks import peers as bp
+    from benchmarks import cli as cb
 
     monkeypatch.setitem(sys.modules, "elastica", None)
     assert not bp.pyelastica_available()
@@ -236,7 +236,7 @@ def test_bench_bad_section_exits_2():
 
 def test_registration_is_lightweight():
     code = (
-        "import sys, argparse; import envs.cli_bench as c; p = argparse.ArgumentParser(); "
+        "import sys, argparse; import benchmarks.cli as c; p = argparse.ArgumentParser(); "
         "c.add_bench_parser(p.add_subparsers()); "
         "print(any(m.startswith(('numba', 'matplotlib', 'scipy', 'dynamics')) "
         "for m in sys.modules))"

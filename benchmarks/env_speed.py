@@ -1,4 +1,4 @@
-"""Speed of the environments (prints figures; no assertions): ``python -m envs.bench_envs``.
+"""Speed of the environments (prints figures; no assertions): ``python -m benchmarks.env_speed``.
 
 For each id and fidelity: steps per second of one env (the raw env and through
 ``gymnasium.make``'s wrappers), of the compiled kernel alone (a numba loop over the same

@@ -1,6 +1,6 @@
 """Speed and accuracy figures of the dynamic model (issue 3), printed, measured in one run.
 
-``python -m dynamics.bench_model [--quick] [--json]`` (the lead wires ``rodsleeve bench``).
+``python -m benchmarks.model [--quick] [--json]`` (the lead wires ``rodsleeve bench``).
 
 Scenes (``q = 0.3, alpha = 20 deg, lhat = 0.5``, damping ``c = 0.05``, env step 0.05 T0):
 
@@ -25,9 +25,9 @@ import time
 
 import numpy as np
 
-from . import integrators as ig
-from . import model as m
-from . import simulation as sim
+from dynamics import integrators as ig
+from dynamics import model as m
+from dynamics import simulation as sim
 
 __all__ = ["standard_controls", "reference_tip", "env_run", "bench_single", "bench_batch",
            "bench_solve_ivp", "bench_hard_scene", "run_all", "main"]
@@ -283,7 +283,7 @@ def _print(out):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m dynamics.bench_model",
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.model",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions, no sweep")
     parser.add_argument("--json", action="store_true", help="print one JSON object")

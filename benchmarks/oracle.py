@@ -1,6 +1,6 @@
 """Speed of the oracle (issue 2's targets), measured and printed; no assertion on times.
 
-Run ``python -m dynamics.bench_oracle`` (or ``rodsleeve bench --only oracle``). Each figure is
+Run ``python -m benchmarks.oracle`` (or ``rodsleeve bench --only oracle``). Each figure is
 the median over repeats after a warm-up call (numba compilation excluded), on one core.
 
 Targets on the project's reference machine (2 cores): a 1000-point loading path without
@@ -35,8 +35,8 @@ def time_call(fn, repeats: int = 20, min_time: float = 0.2) -> float:
 
 def bench_oracle(quick: bool = False) -> list[dict]:
     """Measure the oracle's speed figures; returns rows ``{name, seconds, target_s, scene}``."""
-    from .equilibrium import alpha_max, equilibria, loading_path, restabilization_map
-    from .stability import vibration_frequencies
+    from dynamics.equilibrium import alpha_max, equilibria, loading_path, restabilization_map
+    from dynamics.stability import vibration_frequencies
 
     reps = 5 if quick else 20
     rows = []

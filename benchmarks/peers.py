@@ -1,12 +1,12 @@
 r"""The tools a mechanician would otherwise use, side by side with ours, at equal error.
 
-``python -m dynamics.bench_peers [--quick] [--json]`` (also ``rodsleeve bench --only
+``python -m benchmarks.peers [--quick] [--json]`` (also ``rodsleeve bench --only
 peers``). No Gymnasium. Units: ``B = gamma = lbar = 1`` (lengths in ``lbar``, time in
 ``T0``, forces in ``B/lbar^2``).
 
 1. **Plain scipy** ``solve_ivp`` on the same equations (the Ritz model's
    ``q_ddot = -M^{-1} res(q, q_dot, 0)``, :func:`dynamics.model.acceleration`, compiled, called
-   from Python), on every scene of :mod:`dynamics.bench_speed_error`, for explicit and
+   from Python), on every scene of :mod:`benchmarks.speed_error`, for explicit and
    implicit methods and several tolerances; errors against the same converged references.
    At each error level, the fastest ``solve_ivp`` run within it against our cheapest
    configuration within it (env step 0.05 T0): the speedup at equal error.
@@ -58,9 +58,9 @@ import time
 
 import numpy as np
 
-from . import bench_speed_error as bse
-from . import integrators as ig
-from . import model as m
+from benchmarks import speed_error as bse
+from dynamics import integrators as ig
+from dynamics import model as m
 
 __all__ = [
     "BETA1",
@@ -115,7 +115,7 @@ def _pyelastica_version() -> str | None:
 
 # ============================================================================ solve_ivp
 def ivp_peers(quick: bool = False, refs=None, scenes=None, progress=None) -> dict:
-    """Plain ``solve_ivp`` on every scene (:func:`dynamics.bench_speed_error.run_ivp`), errors
+    """Plain ``solve_ivp`` on every scene (:func:`benchmarks.speed_error.run_ivp`), errors
     against the converged references ``refs`` (computed if not given). For each scene and
     method, tolerances from loose to tight; a method stops after its first run over the
     budget. Returns ``{"rows": [...], "budget_s": ...}``."""
@@ -224,8 +224,8 @@ def cantilever_reference() -> dict:
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq
 
-    from . import equilibrium as eqm
-    from .params import spring_stiffness_from_q
+    from dynamics import equilibrium as eqm
+    from dynamics.params import spring_stiffness_from_q
 
     P, a = CANTILEVER["P"], CANTILEVER["alpha"]
     k_hat = spring_stiffness_from_q(Q_LOCKED)
@@ -328,7 +328,7 @@ def pyelastica_static(n, r, ref_tip, memory=True) -> dict:
             for _ in range(200):
                 tt = st_.step(s_, tt, dt_)
 
-        peak = bse._peak_bytes(short)
+        peak = bse.peak_bytes(short)
     return {
         "tool": "pyelastica",
         "route": "damped dynamics",
@@ -452,7 +452,7 @@ def ours_static(N, ref_tip, reps=5) -> list:
     p = P / params[0]
     wall, res = _best_of(lambda: m.solve_static(model, params, p, a, continuation_steps=20), reps)
     tip = np.array([1.0 + res.u1, res.u2])
-    peak = bse._peak_bytes(
+    peak = bse.peak_bytes(
         lambda: m.solve_static(m.make_model(N), params, p, a, continuation_steps=20)
     )
     rows = [
@@ -536,7 +536,7 @@ def ours_frequency(N, reps=5) -> list:
     wall, _ = _best_of(
         lambda: ig.rollout(y0.copy(), ctl, params, dt, model, work, states, info), reps
     )
-    tips = bse._tips(model, states)
+    tips = bse.tip_positions(model, states)
     omega = _fit_omega(np.arange(K + 1) * dt, tips[:, 1])
     rows.append(
         {
@@ -602,7 +602,7 @@ def cantilever_peers(quick: bool = False, progress=None) -> dict:
 # ============================================================================ all
 def run_all(quick: bool = False, refs=None, speed_rows=None, progress=None) -> dict:
     """Both comparisons. ``refs``: converged references by scene (from
-    :func:`dynamics.bench_speed_error.run_all` with ``keep_references``); ``speed_rows``: its
+    :func:`benchmarks.speed_error.run_all` with ``keep_references``); ``speed_rows``: its
     rows (our configurations), for the speedups at equal error against ``solve_ivp``."""
     t0 = time.perf_counter()
     if refs is None:
@@ -680,7 +680,7 @@ def print_report(out: dict) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m dynamics.bench_peers", description=__doc__.splitlines()[0]
+        prog="python -m benchmarks.peers", description=__doc__.splitlines()[0]
     )
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", action="store_true")

@@ -1,0 +1,293 @@
+"""Printing one run's tables, writing its outputs (``bench.json``, ``model_errors.json``,
+``benchmarks.md``) and drawing its figures."""
+
+from __future__ import annotations
+
+from benchmarks.common import fmt_rate, json_default
+from benchmarks.targets import model_error_rows
+
+def print_all(res: dict) -> None:
+    """Every section's tables, then the targets."""
+    if "oracle" in res:
+        from benchmarks import oracle as bench_oracle
+
+        print("=" * 100)
+        bench_oracle.print_rows(res["oracle"]["rows"])
+        s = res["oracle"]["stability"]
+        print(
+            f"stability oracle (paper's states): three lowest omega^2 {s['three_lowest_us']:.0f}"
+            f" us, lowest {s['lowest_us']:.0f} us, is_stable {s['is_stable_us']:.0f} us, "
+            f"spectral {s['spectral_us']:.0f} us"
+        )
+    if "speed_error" in res:
+        from benchmarks import speed_error as bse
+
+        print("=" * 100)
+        bse.print_report(res["speed_error"])
+    if "model" in res:
+        from benchmarks import model as bm
+
+        print("=" * 100)
+        mod = dict(res["model"])
+        bm._print(mod)
+        print(f"  (tip errors against {mod['reference']})")
+    if "peers" in res:
+        from benchmarks import peers as bp
+
+        print("=" * 100)
+        bp.print_report(res["peers"])
+    if "envs" in res:
+        print("=" * 100)
+        for r in res["envs"]["rows"]:
+            if "render_ms_per_frame_400x400" in r:
+                print(f"render: {r['render_ms_per_frame_400x400']:.3f} ms per 400x400 frame")
+                continue
+            print(
+                f"{r['env']:26s} {r['model']:11s} single {r['single_steps_per_s']:9.0f}/s "
+                f"(wrapped {r['wrapped_steps_per_s']:8.0f}/s, kernel "
+                f"{r['kernel_steps_per_s']:9.0f}/s, overhead {r['python_overhead_us']:5.2f} "
+                f"us)  batched 64: {r['batched_64_steps_per_s']:9.0f}/s  1024: "
+                f"{r['batched_1024_steps_per_s']:9.0f}/s  [{r['threads']} threads]"
+            )
+    if "threading" in res:
+        print("=" * 100)
+        th = res["threading"]
+        print(f"threading ({th['note']}), rod-steps/s, best of {th['rounds']} round(s):")
+        for v in th["variants"]:
+            print(
+                f"  {v['label']:62s} 2 threads {fmt_rate(v['best_two']):>9s}  1 thread "
+                f"{fmt_rate(v['best_one']):>9s}  [layer {v['layer']}; cores busy before: "
+                f"{v.get('busy_cores_before')}]"
+            )
+    print("=" * 100)
+    print(
+        f"targets ({'quick' if res['quick'] else 'full'} run, {res['wall_s']:.0f} s, load "
+        f"average {res['machine_start']['load_average']} -> "
+        f"{res['machine_end']['load_average']}):"
+    )
+    if res.get("section_wall_s"):
+        print(
+            "  sections [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in res["section_wall_s"].items())
+        )
+    for t in res["targets"]:
+        met = {True: "met", False: "MISSED", None: "(figure)"}[t["met"]]
+        print(
+            f"  issue {t['issue']}: {t['target']:70s} {met:8s} {t['measured']}"
+            + (f"  [{t['note']}]" if t.get("note") else "")
+        )
+
+
+def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
+    """``bench.json``, ``model_errors.json``, ``benchmarks.md`` and the figures into
+    ``out_dir``; with ``write_docs`` also into the source tree (docs/, envs/data/)."""
+    import json
+    import pathlib
+
+    targets = []
+    if out_dir:
+        d = pathlib.Path(out_dir)
+        targets.append(
+            (
+                d / "benchmarks.md",
+                d / "figures",
+                d / "model_errors.json",
+                d / "bench.json",
+                "figures",
+            )
+        )
+    if write_docs:
+        root = pathlib.Path(__file__).resolve().parents[1]
+        targets.append(
+            (
+                root / "docs" / "benchmarks.md",
+                root / "docs" / "figures",
+                root / "envs" / "data" / "model_errors.json",
+                None,
+                "figures",
+            )
+        )
+    for md, figs, table, raw, rel in targets:
+        figs.mkdir(parents=True, exist_ok=True)
+        table.parent.mkdir(parents=True, exist_ok=True)
+        names = make_figures(res, figs)
+        from benchmarks.page import markdown
+
+        md.write_text(markdown(res, {k: f"{rel}/{v}" for k, v in names.items()}))
+        if "speed_error" in res:
+            table.write_text(json.dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
+        if raw is not None:
+            from dynamics.jsonio import dumps
+
+            raw.write_text(dumps(res, default=json_default))
+
+
+# ============================================================================ figures
+_FAMILY_STYLE = {
+    "quasistatic": {"marker": "s", "color": "tab:gray"},
+    "modal default": {"marker": "o", "color": "tab:blue"},
+    "modal fine": {"marker": "o", "color": "tab:cyan"},
+    "modal substeps": {"marker": "^", "color": "tab:green"},
+    "modal dt": {"marker": "v", "color": "tab:olive"},
+    "reference": {"marker": "*", "color": "tab:red"},
+    "solve_ivp": {"marker": "x", "color": "tab:purple"},
+}
+
+
+def _family(row, se_plan=None):
+    from dynamics.model import DEFAULT_SETTINGS
+
+    if row["model"] == "quasistatic":
+        return "quasistatic"
+    if row["model"] == "reference":
+        return "reference"
+    if row["model"] == "solve_ivp":
+        return "solve_ivp"
+    if row["dt"] != 0.05:
+        return "modal dt"
+    if row["newton_tol"] != DEFAULT_SETTINGS["newton_tol"]:
+        return "modal fine"
+    if row["substep_scale"] == DEFAULT_SETTINGS["substep_scale"]:
+        return "modal default"
+    return "modal substeps"
+
+
+def make_figures(res: dict, fig_dir) -> dict:
+    """Small PNGs (matplotlib, Agg): error against cost per scene, the rates, the cantilever
+    against PyElastica. Returns ``{key: file name}``."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    names = {}
+    se = res.get("speed_error")
+    peers = res.get("peers")
+    if se:
+        scenes = list(se["scenes"])
+        ncol = 3
+        nrow = math.ceil(len(scenes) / ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(11, 3.3 * nrow), squeeze=False)
+        ivp_rows = peers["solve_ivp"]["rows"] if peers else []
+        for ax, name in zip(axes.flat, scenes):
+            K = se["scenes"][name]["t_end"] / 0.05
+            seen = set()
+            for r in [x for x in se["rows"] if x["scene"] == name] + [
+                x for x in ivp_rows if x["scene"] == name
+            ]:
+                e = r["errors"]["tip"]
+                if e is None or r["over_budget"]:
+                    continue
+                fam = _family(r)
+                st = _FAMILY_STYLE[fam]
+                cost = (
+                    r["us_per_step"]
+                    if r["model"] in ("quasistatic", "modal")
+                    else r["wall_s"] * 1e6 / K
+                )
+                ax.loglog(
+                    cost,
+                    max(e, 1e-9),
+                    linestyle="none",
+                    ms=5,
+                    alpha=0.8,
+                    label=fam if fam not in seen else None,
+                    **st,
+                )
+                seen.add(fam)
+                if fam == "modal default":
+                    ax.annotate(
+                        str(r["n_modes"]),
+                        (cost, max(e, 1e-9)),
+                        fontsize=6,
+                        xytext=(2, 2),
+                        textcoords="offset points",
+                    )
+            ax.set_title(name, fontsize=9)
+            ax.set_xlabel("cost [us per 0.05 T0 env step]", fontsize=8)
+            ax.set_ylabel("max tip error [lbar]", fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(True, which="major", alpha=0.3)
+        for ax in list(axes.flat)[len(scenes) :]:
+            ax.axis("off")
+        handles = {}
+        for ax in axes.flat:
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(lab, h)
+        fig.legend(
+            handles.values(),
+            handles.keys(),
+            loc="lower right",
+            fontsize=8,
+            bbox_to_anchor=(0.98, 0.05),
+        )
+        fig.tight_layout()
+        names["error_cost"] = "bench_error_cost.png"
+        fig.savefig(fig_dir / names["error_cost"], dpi=80)
+        plt.close(fig)
+        # rates
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.2))
+        for name, pts in se["summary"]["rate_modes"].items():
+            pts = [(N, e) for N, e in pts if e]
+            if pts:
+                a1.semilogy(*zip(*pts), "o-", ms=4, label=name)
+        a1.set_xlabel("N (modes)", fontsize=8)
+        a1.set_ylabel("max tip error [lbar]", fontsize=8)
+        a1.set_title("spatial error (reference substeps)", fontsize=9)
+        for name, pts in se["summary"]["rate_order"].items():
+            pts = [(s_, e) for s_, e in pts if e]
+            if pts:
+                a2.loglog(*zip(*pts), "o-", ms=4, label=name)
+        if se["summary"]["rate_order"]:
+            s_ = [0.05, 0.0125]
+            a2.loglog(s_, [2e-5 * (x / 0.05) ** 2 for x in s_], "k--", lw=0.8, label="slope 2")
+        a2.set_xlabel("substep scale sigma (h <= sigma L^2)", fontsize=8)
+        a2.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        a2.set_title("time-stepping error, N = 4", fontsize=9)
+        for a in (a1, a2):
+            a.legend(fontsize=7)
+            a.tick_params(labelsize=7)
+            a.grid(True, alpha=0.3)
+        fig.tight_layout()
+        names["rates"] = "bench_rates.png"
+        fig.savefig(fig_dir / names["rates"], dpi=80)
+        plt.close(fig)
+    if peers:
+        c = peers["cantilever"]
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+        for ax, key, title in (
+            (axes[0], "static", "static tip error [lbar]"),
+            (axes[1], "frequency", "omega_1^2 relative error"),
+        ):
+            for route, st in (
+                ("static solve", {"marker": "o", "color": "tab:blue"}),
+                ("linearization", {"marker": "o", "color": "tab:blue"}),
+                ("damped dynamics", {"marker": "^", "color": "tab:green"}),
+                ("free vibration", {"marker": "^", "color": "tab:green"}),
+            ):
+                pts = [
+                    (r["wall_s"], max(r["error"], 1e-16))
+                    for r in c[key]
+                    if r["tool"] == "ours" and r["route"] == route
+                ]
+                if pts:
+                    ax.loglog(*zip(*pts), linestyle="none", ms=5, label=f"ours: {route}", **st)
+            pts = [(r["wall_s"], r["error"]) for r in c[key] if r["tool"] == "pyelastica"]
+            if pts:
+                ax.loglog(*zip(*pts), "s", color="tab:red", ms=5, label="PyElastica")
+            ax.set_xlabel("wall time [s]", fontsize=8)
+            ax.set_title(title, fontsize=9)
+            ax.legend(fontsize=7)
+            ax.tick_params(labelsize=7)
+            ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        names["cantilever"] = "bench_cantilever.png"
+        fig.savefig(fig_dir / names["cantilever"], dpi=80)
+        plt.close(fig)
+    return names
+
+
+# ============================================================================ the document
+#: Threading figures measured by hand under another condition than the run's (the run that
