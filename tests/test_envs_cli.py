@@ -1,4 +1,5 @@
-"""``rodsleeve demo`` and the env benchmark's entry points."""
+"""``rodsleeve demo`` (training/cli_demo.py): its outputs, the GIF's frames spread over the
+episode, its errors, and the layering rule that ``envs`` imports nothing from ``training``."""
 
 import json
 
@@ -8,18 +9,44 @@ import rodsleeve_cli
 
 
 def test_demo_writes_gif_and_plot(tmp_path, capsys):
-    rc = rodsleeve_cli.main(["demo", "--out", str(tmp_path), "--model", "quasistatic",
-                             "--frames", "10", "--json"])
+    """The GIF has >= 40 frames, lasts >= 2 s and spans the whole episode evenly (the first
+    and the last step, gaps that differ by at most one step); nothing else is left in the
+    folder (atomic writes)."""
+    import numpy as np
+
+    out = tmp_path / "new" / "folder"
+    rc = rodsleeve_cli.main(["demo", "--out", str(out), "--model", "quasistatic",
+                             "--frames", "40", "--json"])
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["outcome"] == "success"
     assert summary["policy"].startswith("scripted") or summary["policy"] == "shipped"
     for key in ("gif", "plot"):
-        assert (tmp_path / summary[key].split("/")[-1]).stat().st_size > 1000
+        assert (out / summary[key].split("/")[-1]).stat().st_size > 1000
+    assert sorted(f.name for f in out.iterdir()) == sorted(
+        [summary["gif"].split("/")[-1], summary["plot"].split("/")[-1]])
     from PIL import Image
 
     im = Image.open(summary["gif"])
-    assert im.size == (400, 400) and im.n_frames >= 2
+    assert im.size == (400, 400) and im.n_frames == summary["gif_frames"] >= 40
+    ms = 0
+    for k in range(im.n_frames):
+        im.seek(k)
+        ms += im.info["duration"]
+    assert ms >= 2000
+    steps = np.array(summary["gif_steps"])
+    assert steps[0] == 0 and steps[-1] == summary["steps"] > 80
+    gaps = np.diff(steps)
+    assert gaps.max() - gaps.min() <= 1
+
+
+def test_frame_steps_spread_over_any_episode_length():
+    from training.cli_demo import frame_steps
+
+    for n_steps in (5, 39, 40, 89, 1500):
+        picked = frame_steps(n_steps, 40)
+        assert picked[0] == 0 and picked[-1] == n_steps
+        assert len(picked) == min(40, n_steps + 1) == len(set(picked))
 
 
 @pytest.mark.parametrize("env_id, ok", [("RodSleeve/Restabilize-v0", "success"),
@@ -30,7 +57,7 @@ def test_demo_runs_the_shipped_agent_on_its_scene(env_id, ok, tmp_path, capsys):
     only; Track: fast references), so the trained agent runs, not the scripted fallback;
     Track has no success, it runs to its time limit."""
     rc = rodsleeve_cli.main(["demo", "--env", env_id, "--out", str(tmp_path), "--frames",
-                             "4", "--json"])
+                             "40", "--json"])
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["policy"] == "shipped"
@@ -38,21 +65,51 @@ def test_demo_runs_the_shipped_agent_on_its_scene(env_id, ok, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv", [["demo", "--q", "2"], ["demo", "--frames", "0"],
+                                  ["demo", "--frames", "401"], ["demo", "--seed", "-1"],
                                   ["demo", "--alpha-deg", "40"]])
 def test_demo_bad_arguments_exit_2(argv, tmp_path, capsys):
     rc = rodsleeve_cli.main(argv + ["--out", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "allowed" in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_demo_out_is_a_file_exits_2_before_running(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    rc = rodsleeve_cli.main(["demo", "--out", str(afile)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "out" in err[0] and "is a file" in err[0]
+    assert afile.read_text() == "x"
 
 
 def test_registration_is_lightweight():
     import subprocess
     import sys
 
-    code = ("import sys, argparse; import envs.cli_envs as c; p = argparse.ArgumentParser(); "
-            "c.add_env_parsers(p.add_subparsers()); "
+    code = ("import sys, argparse; import training.cli_demo as c; p = argparse.ArgumentParser(); "
+            "c.add_demo_parser(p.add_subparsers()); "
             "print(any(m.startswith(('numba', 'matplotlib', 'PIL')) for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.xfail(strict=True, reason="envs/policies.py's best_policy still imports training "
+                   "(the demo's copy lives in training/cli_demo.py; the lead removes it)")
+def test_no_module_of_envs_imports_training():
+    import ast
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    offenders = []
+    for f in sorted((root / "envs").glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            offenders += [f"{f.name}: {n}" for n in names if n.split(".")[0] == "training"]
+    assert offenders == []

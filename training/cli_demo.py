@@ -1,7 +1,12 @@
 """``rodsleeve demo``: run a task with the best policy the project ships; GIF, plot, summary.
 
-Registration (:func:`add_env_parsers`) imports nothing heavy; numba, Gymnasium, matplotlib
-and pillow are imported when the command runs.
+The demo lives in the training layer (the CLI above the environments), because it runs the
+trained policies: ``envs`` imports nothing from ``training``. The GIF's frames are spaced
+evenly over the episode actually run (at least 40, at least 2 s); the plot shows the rod
+against the oracle's quasi-static path, the deflection and insertion over time, and the
+controls the agent sets (load and tilt) over time. Both files are written atomically
+(nothing is left on a failure). Registration (:func:`add_demo_parser`) imports nothing
+heavy; numba, Gymnasium, matplotlib and pillow are imported when the command runs.
 """
 
 from __future__ import annotations
@@ -10,46 +15,110 @@ import argparse
 
 from dynamics.jsonio import dumps
 
-__all__ = ["add_env_parsers", "run_demo"]
+__all__ = ["FRAMES_MAX", "FRAMES_MIN", "add_demo_parser", "best_policy", "run_demo"]
 
 _IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+#: Bounds of ``--frames`` (the GIF's frames; fewer when the episode has fewer steps).
+FRAMES_MIN, FRAMES_MAX = 40, 400
+#: Bounds of ``--seed`` (numpy's seed range).
+SEED_MAX = 2**32 - 1
 
 
-def add_env_parsers(subparsers) -> None:
+def add_demo_parser(subparsers) -> None:
+    """Register ``demo`` on an argparse ``subparsers`` object."""
     p = subparsers.add_parser(
         "demo", help="run an environment with the best shipped policy; write a GIF and a plot",
         description="Run a RodSleeve task with the best policy the project ships (a trained "
         "one if shipped, else the oracle-informed scripted schedule); write a GIF of the "
-        "rod and a PNG of the trajectory against the oracle's quasi-static path, and print a "
-        "summary. Angles in degrees on the command line.")
+        "rod (frames spread over the whole episode) and a PNG of the trajectory against the "
+        "oracle's quasi-static path with the controls over time, and print a summary. "
+        "Angles in degrees on the command line.")
     p.add_argument("--env", default=_IDS[0], choices=_IDS, help="environment id")
     p.add_argument("--model", default="modal",
-                   choices=("quasistatic", "modal", "reference", "auto"), help="fidelity")
-    p.add_argument("--alpha-deg", type=float, default=None, help="tilt [deg] (default: the "
-                   "scene of the shipped policy, else the task's)")
-    p.add_argument("--q", type=float, default=None, help="stiffness ratio q (default: the "
-                   "scene of the shipped policy, else 0.3)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="demo_out", help="output folder")
-    p.add_argument("--frames", type=int, default=80, help="frames in the GIF (at most)")
+                   choices=("quasistatic", "modal", "reference", "auto"),
+                   help="fidelity of the rod model")
+    p.add_argument("--alpha-deg", type=float, default=None, help="tilt [deg] in [0, 90] "
+                   "(default: the scene of the shipped policy, else the task's)")
+    p.add_argument("--q", type=float, default=None, help="stiffness ratio q in (0, 1) "
+                   "(default: the scene of the shipped policy, else 0.3)")
+    p.add_argument("--seed", type=int, default=0,
+                   help=f"seed of the episode's reset, in [0, {SEED_MAX}]")
+    p.add_argument("--out", default="demo_out", metavar="DIR",
+                   help="output folder (created if missing)")
+    p.add_argument("--frames", type=int, default=80,
+                   help=f"frames in the GIF, in [{FRAMES_MIN}, {FRAMES_MAX}] (all steps when "
+                   "the episode is shorter)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_demo)
 
 
+def best_policy(env, env_id: str):
+    """``(policy, name)``: the shipped trained policy
+    (:func:`training.policies.load_shipped_policy`) if the project has one for ``env_id``,
+    else the oracle-informed scripted policy (:func:`envs.policies.scripted_policy`)."""
+    from envs.policies import scripted_policy
+
+    from .policies import load_shipped_policy
+
+    pol = load_shipped_policy(env_id, env=env)
+    if pol is not None:
+        return pol, "shipped"
+    return scripted_policy(env, "oracle"), "scripted (oracle)"
+
+
+def frame_steps(n_steps: int, n_frames: int) -> list:
+    """The steps to draw (0 = the reset state): ``n_frames`` evenly spaced from the first to
+    the last step ``n_steps`` (all of them when the episode is shorter)."""
+    import numpy as np
+
+    return sorted({int(k) for k in np.round(np.linspace(0, n_steps, min(n_frames,
+                                                                          n_steps + 1)))})
+
+
+def _episode(env, policy, seed, draw_steps=None):
+    """One episode from ``reset(seed)``; returns (rows, total, steps, info0, info, frames),
+    drawing the steps in ``draw_steps`` (and the last one) when given."""
+    obs, info0 = env.reset(seed=seed)
+    policy_reset = getattr(policy, "reset", None)
+    if callable(policy_reset):
+        policy_reset()
+    rows, frames, total, i = [], [], 0.0, 0
+    draw = set(draw_steps or ())
+    if 0 in draw:
+        frames.append((0, env.render()))
+    while True:
+        obs, r, term, trunc, info = env.step(policy(obs))
+        total += r
+        rows.append((info["t"], info["p"], info["alpha"], info["u2"], info["u2_eq"],
+                     info["l_in"], info["l_eq"]))
+        i += 1
+        if draw_steps is not None and (i in draw or term or trunc):
+            frames.append((i, env.render()))
+        if term or trunc:
+            return rows, total, i, info0, info, frames
+
+
+def gif_frame_ms(n_frames: int) -> int:
+    """Duration of one GIF frame [ms]: the whole GIF lasts 50 ms per frame, at least 2 s and
+    at most 6 s (at least 20 ms a frame)."""
+    total = max(2000, min(6000, 50 * n_frames))
+    return max(20, round(total / max(n_frames, 1)))
+
+
 def run_demo(args: argparse.Namespace) -> int:
     import math
-    import pathlib
     import time
 
     import gymnasium
     import numpy as np
 
     import envs  # noqa: F401
+    from dynamics.cli_io import OutputSet, check_output_dir
     from dynamics.validation import check_int, check_real
 
-    from .policies import best_policy
-
-    frames_max = check_int("frames", args.frames, 2, 1000)
+    frames_max = check_int("frames", args.frames, FRAMES_MIN, FRAMES_MAX)
+    seed = check_int("seed", args.seed, 0, SEED_MAX)
+    out = check_output_dir("out", args.out)
     # the scene the shipped policy was trained for (e.g. Track's fast references, Tilt's
     # tilt-only control), so that the demo shows the trained agent; the flags override it
     kwargs = _shipped_scene(args.env)
@@ -62,40 +131,34 @@ def run_demo(args: argparse.Namespace) -> int:
     t_wall = time.perf_counter()
     env = gymnasium.make(args.env, render_mode="rgb_array", **kwargs)
     policy, policy_name = best_policy(env, args.env)
-    obs, info0 = env.reset(seed=args.seed)
-    rows, frames = [], []
-    total = 0.0
-    n_max = env.spec.max_episode_steps
-    every = max(1, n_max // frames_max)
-    frames.append(env.render())
-    i = 0
-    while True:
-        obs, r, term, trunc, info = env.step(policy(obs))
-        total += r
-        rows.append((info["t"], info["p"], info["alpha"], info["u2"], info["u2_eq"],
-                     info["l_in"], info["l_eq"]))
-        i += 1
-        if i % every == 0 or term or trunc:
-            frames.append(env.render())
-        if term or trunc:
-            break
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # the episode is deterministic (seeded reset, deterministic policies): a first pass finds
+    # its length, a second draws frames evenly over it
+    n_steps = _episode(env, policy, seed)[2]
+    policy, policy_name = best_policy(env, args.env)  # a fresh policy (scripted ones keep state)
+    rows, total, i, info0, info, picked = _episode(env, policy, seed,
+                                                  frame_steps(n_steps, frames_max))
     slug = args.env.split("/")[-1].lower()
     gif = out / f"demo_{slug}.gif"
     png = out / f"demo_{slug}.png"
     from PIL import Image
 
-    ims = [Image.fromarray(f) for f in frames[:frames_max + 1]]
-    ims[0].save(gif, save_all=True, append_images=ims[1:], duration=60, loop=0)
-    _plot(np.array(rows), env, png, args.env)
+    ims = [Image.fromarray(f) for _, f in picked]
+    frame_ms = gif_frame_ms(len(ims))
+    with OutputSet() as outs:
+        outs.folder(out)
+        ims[0].save(outs.temp(gif), format="GIF", save_all=True, append_images=ims[1:],
+                    duration=frame_ms, loop=0)
+        _plot(np.array(rows), env, outs.temp(png), args.env)
     cfg = env.unwrapped.config
     summary = dict(env=args.env, model=cfg.model_kind, n_modes=cfg.model_modes, q=cfg.q,
                    alpha_deg=math.degrees(info0["alpha"]), policy=policy_name,
                    outcome=info["outcome"], steps=i, time_T0=info["t"], ret=total,
                    restabilize_time_T0=info["restabilize_time"],
                    max_deflection=info["max_deflection"], tracking_error=info["tracking_error"],
-                   gif=str(gif), plot=str(png), wall_s=time.perf_counter() - t_wall)
+                   gif=str(gif), plot=str(png), gif_frames=len(ims),
+                   gif_seconds=len(ims) * frame_ms / 1000.0,
+                   gif_steps=[int(k) for k, _ in picked],
+                   wall_s=time.perf_counter() - t_wall)
     if args.json:
         print(dumps(summary, indent=1))
     else:
@@ -109,18 +172,16 @@ def run_demo(args: argparse.Namespace) -> int:
         else:
             print(f"  mean tracking error |u2 - u_ref| / A: {info['tracking_error']:.4f}")
         print(f"  largest deflection |u2|: {info['max_deflection']:.4f} lbar")
-        print(f"  wrote {gif} and {png} ({summary['wall_s']:.1f} s)")
+        print(f"  wrote {gif} ({len(ims)} frames over the {i} steps, "
+              f"{summary['gif_seconds']:.1f} s) and {png} ({summary['wall_s']:.1f} s)")
     env.close()
     return 0
 
 
 def _shipped_scene(env_id: str) -> dict:
-    """The env arguments of the shipped policy's scene, or {} (none shipped, or no
-    training package)."""
-    try:
-        from training.policies import shipped_scene
-    except ImportError:
-        return {}
+    """The env arguments of the shipped policy's scene, or {} (none shipped)."""
+    from .policies import shipped_scene
+
     return dict(shipped_scene(env_id) or {})
 
 
@@ -137,7 +198,7 @@ def _plot(rows, env, path, env_id):
 
     cfg = env.unwrapped.config
     t, p, a, u2, u2eq, l_in, l_eq = rows.T
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4))
     ax = axs[0]
     for alpha in sorted({round(float(a[0]), 9), round(float(a[-1]), 9),
                          round(float(np.min(a)), 9)}):
@@ -157,7 +218,16 @@ def _plot(rows, env, path, env_id):
     ax.set_xlabel("t / T0")
     ax.set_ylabel("lbar")
     ax.legend(fontsize=7)
+    # the controls the agent sets: the tilt (Tilt's action) and the load (Restabilize's)
+    ax = axs[2]
+    ax.plot(t, np.degrees(a), color="C3", label="tilt alpha [deg]")
+    ax.set_xlabel("t / T0")
+    ax.set_ylabel("tilt alpha [deg]", color="C3")
+    ax.set_title("controls", fontsize=9)
+    ax2 = ax.twinx()
+    ax2.plot(t, p, color="C0", lw=1, label="load p")
+    ax2.set_ylabel("load p = P / (k lbar)", color="C0")
     fig.suptitle(env_id)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=90, format="png")
     plt.close(fig)
