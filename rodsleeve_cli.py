@@ -2,8 +2,20 @@
 
 Each layer registers its subcommands with an ``add_*_parser(s)(subparsers)`` function that
 imports nothing heavy; the work (numba kernels, Gymnasium, torch) is imported when a
-command runs. A ``ValueError`` from argument validation prints one line on stderr and exits
-with status 2, like argparse's own usage errors (set ``RODSLEEVE_DEBUG=1`` for the traceback).
+command runs. Every subcommand's parser is a :class:`CommandParser`, so that
+
+- every help shows the defaults (argparse's ``ArgumentDefaultsHelpFormatter``);
+- a usage error (unknown option, bad choice, missing argument) is one line on stderr,
+  exit status 2;
+- a ``ValueError`` from argument validation (a bad number, a bad path, a size over its bound)
+  is one line naming the parameter, exit status 2 (``RODSLEEVE_DEBUG=1`` shows the
+  traceback); an ``OSError`` while writing (a full disk, a permission change) is one line,
+  exit status 2;
+- a closed output pipe (``rodsleeve path ... | head -3``) ends quietly, exit status 141
+  (128 + SIGPIPE, as a shell tool killed by SIGPIPE);
+- on the first run after an install or an edit of a kernel, a one-line notice says that the
+  numba kernels are being compiled, with the count of kernels compiled so far on a terminal
+  (:mod:`dynamics._numba_cache`).
 """
 
 from __future__ import annotations
@@ -18,20 +30,65 @@ import sys
 _REGISTRARS = (
     ("dynamics.cli_oracle", "add_oracle_parsers"),
     ("dynamics.cli_simulate", "add_simulate_parser"),
-    ("envs.cli_envs", "add_env_parsers"),
+    ("training.cli_demo", "add_demo_parser"),
     ("training.cli_training", "add_training_parsers"),
     ("benchmarks.cli", "add_bench_parser"),
+    ("dynamics.cli_cache", "add_cache_parser"),
 )
+
+#: Commands that compile no kernel (no compile notice).
+_NO_KERNELS = ("cache",)
+
+#: Exit status after a closed output pipe (128 + SIGPIPE).
+EXIT_BROKEN_PIPE = 141
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults in every help (``(default: X)``), except for flags and unset options."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False, argparse.SUPPRESS) or isinstance(
+            action, (argparse._StoreTrueAction, argparse._VersionAction, argparse._HelpAction)
+        ):
+            return action.help
+        return super()._get_help_string(action)
+
+
+class CommandParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line (``rodsleeve path: error: ...``)
+    and whose help shows the defaults."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("rodsleeve")
+    except Exception:  # not installed (a source checkout on PYTHONPATH)
+        import re
+        from pathlib import Path
+
+        toml = Path(__file__).resolve().parent / "pyproject.toml"
+        m = re.search(r'^version = "([^"]+)"', toml.read_text(), re.M) if toml.exists() else None
+        return m.group(1) if m else "unknown"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="rodsleeve",
         description="An elastic rod pushed into a tilted sliding sleeve (Bosi et al., PRE 2016): "
         "closed-form equilibria and stability, dynamics, environments and agents. Angles in "
         "degrees, lengths in units of lbar, loads p = P/(k lbar), time in T0 = lbar^2 sqrt(gamma/B).",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser.add_argument("--version", action="version", version=f"rodsleeve {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=CommandParser)
     for module, func in _REGISTRARS:
         try:
             mod = importlib.import_module(module)
@@ -43,19 +100,49 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_broken_pipe() -> int:
+    """After EPIPE: point stdout at /dev/null so that the interpreter's final flush does
+    not raise again, and return :data:`EXIT_BROKEN_PIPE`."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except BrokenPipeError:  # --help into a closed pipe
+        return _quiet_broken_pipe()
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    notice = None
+    if args.command not in _NO_KERNELS:
+        from dynamics import _numba_cache
+
+        notice = _numba_cache.first_run_notice()
     try:
         return int(args.func(args) or 0)
-    except ValueError as exc:
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    except (ValueError, OSError) as exc:
         if os.environ.get("RODSLEEVE_DEBUG"):
             raise
-        print(f"rodsleeve {args.command}: {exc}", file=sys.stderr)
+        what = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in what:
+            what += f": {exc.filename}"
+        print(f"rodsleeve {args.command}: {what}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"rodsleeve {args.command}: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        if notice is not None:
+            notice.stop()
 
 
 if __name__ == "__main__":

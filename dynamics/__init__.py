@@ -11,6 +11,11 @@ imported after ``dynamics``) and every child process inherits it; importing ``dy
 an OpenMP runtime has started has no effect on that runtime. (Checked: a 2-thread parallel
 kernel called every 2 ms used 0.02 s of CPU over 0.65 s with this default, 0.65 s with
 libgomp's, whose idle thread spins between the calls.)
+
+numba's cache (:mod:`dynamics._numba_cache`): before any kernel of ``dynamics``, ``envs`` or
+``benchmarks`` is decorated, numba's cache is pointed at a per-user folder keyed by a hash of
+the kernel sources, so that an edit of a kernel never leaves a kernel that calls it running
+stale cached code (``rodsleeve cache info``, ``rodsleeve cache clear``).
 """
 
 import os as _os
@@ -19,3 +24,7 @@ if _os.environ.get("RODSLEEVE_THREADING_DEFAULTS", "1") != "0":
     _os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 del _os
+
+from . import _numba_cache
+
+_numba_cache.configure()

@@ -29,8 +29,8 @@ def test_jsonable_maps_numpy_and_non_finite_values():
 
 
 @pytest.mark.parametrize("argv", [
-    ["demo", "--frames", "2"],  # Restabilize: no tracking error
-    ["demo", "--env", "RodSleeve/Track-v0", "--frames", "2"],  # Track: no restabilize time
+    ["demo", "--frames", "40"],  # Restabilize: no tracking error
+    ["demo", "--env", "RodSleeve/Track-v0", "--frames", "40"],  # Track: no restabilize time
     ["simulate", "--q", "0.3", "--alpha-deg", "35", "--p-final", "0.9", "--ramp-time", "5",
      "--t-end", "30"],  # ends at an ejection event
     ["equilibria", "--q", "0.7", "--alpha-deg", "5.49", "--p", "0.29"],
