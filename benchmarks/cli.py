@@ -72,7 +72,8 @@ def add_bench_parser(subparsers) -> None:
         "--out",
         metavar="DIR",
         default=None,
-        help="write bench.json, model_errors.json, benchmarks.md and figures/ into DIR",
+        help="write bench.json, model_errors.json, benchmarks.md and figures/ into DIR "
+        "(created if missing; checked before the run; written atomically at the end)",
     )
     p.add_argument(
         "--write-docs",
@@ -323,6 +324,10 @@ def run_bench(args: argparse.Namespace) -> int:
 
     from benchmarks.speed_error import machine_info
 
+    if args.out:
+        from dynamics.cli_io import check_output_dir
+
+        check_output_dir("out", args.out)
     sections = list(args.only) if args.only else list(SECTIONS)
     sections = [s for s in SECTIONS if s in sections]
     say = _say(False)

@@ -106,19 +106,30 @@ def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
                 "figures",
             )
         )
-    for md, figs, table, raw, rel in targets:
-        figs.mkdir(parents=True, exist_ok=True)
-        table.parent.mkdir(parents=True, exist_ok=True)
-        names = make_figures(res, figs)
-        from benchmarks.page import markdown
+    import os
+    import tempfile
 
-        md.write_text(markdown(res, {k: f"{rel}/{v}" for k, v in names.items()}))
-        if "speed_error" in res:
-            table.write_text(json.dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
-        if raw is not None:
-            from dynamics.jsonio import dumps
+    from dynamics.cli_io import OutputSet
 
-            raw.write_text(dumps(res, default=json_default))
+    # every file of every target renamed into place together: a failure leaves none
+    with OutputSet() as outs:
+        for md, figs, table, raw, rel in targets:
+            outs.folder(figs)
+            outs.folder(table.parent)
+            tmp = outs.scratch(tempfile.mkdtemp(prefix=".bench_figures.", dir=figs))
+            names = make_figures(res, tmp)
+            for f in sorted(os.listdir(tmp)):
+                outs.adopt(tmp / f, figs / f)
+            from benchmarks.page import markdown
+
+            outs.temp(md).write_text(markdown(res, {k: f"{rel}/{v}" for k, v in names.items()}))
+            if "speed_error" in res:
+                outs.temp(table).write_text(
+                    json.dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
+            if raw is not None:
+                from dynamics.jsonio import dumps
+
+                outs.temp(raw).write_text(dumps(res, default=json_default))
 
 
 # ============================================================================ figures

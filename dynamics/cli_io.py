@@ -103,6 +103,7 @@ class OutputSet:
     def __init__(self):
         self._pending: list[tuple[pathlib.Path, pathlib.Path]] = []
         self._made_dirs: list[pathlib.Path] = []
+        self._scratch: list[pathlib.Path] = []
         self.committed: list[pathlib.Path] = []
 
     def folder(self, path) -> pathlib.Path:
@@ -128,6 +129,24 @@ class OutputSet:
         self._pending.append((tmp, final))
         return tmp
 
+    def adopt(self, tmp, final) -> pathlib.Path:
+        """Rename the already written file ``tmp`` to ``final`` at commit (remove it on
+        discard); returns ``final``."""
+        self._pending.append((pathlib.Path(tmp), pathlib.Path(final)))
+        return pathlib.Path(final)
+
+    def scratch(self, folder) -> pathlib.Path:
+        """A temporary folder to remove (with what is left in it) at commit or discard."""
+        self._scratch.append(pathlib.Path(folder))
+        return pathlib.Path(folder)
+
+    def _drop_scratch(self):
+        import shutil
+
+        for d in self._scratch:
+            shutil.rmtree(d, ignore_errors=True)
+        self._scratch = []
+
     def commit(self) -> list[pathlib.Path]:
         """Rename every temporary file into place; return the final paths."""
         for tmp, final in self._pending:
@@ -136,6 +155,7 @@ class OutputSet:
             self.committed.append(final)
         self._pending = []
         self._made_dirs = []
+        self._drop_scratch()
         return self.committed
 
     def discard(self) -> None:
@@ -146,6 +166,7 @@ class OutputSet:
             except FileNotFoundError:
                 pass
         self._pending = []
+        self._drop_scratch()
         for d in self._made_dirs:
             try:
                 d.rmdir()

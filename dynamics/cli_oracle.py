@@ -3,6 +3,10 @@
 Angles are in degrees, lengths in units of ``lbar``, loads ``p = P/(k lbar)``, the
 configurational force ``F_c`` in units of ``k lbar`` (so that ``l_eq + F_c = p cos(alpha)``)
 and frequencies as ``omega^2 / Omega^2`` with ``Omega = 2 pi / T0``.
+
+Every number is checked before anything is computed, against the bounds of :data:`BOUNDS`
+(sizes have upper bounds, so that no command runs for hours or fills the memory), and every
+output path too (:mod:`dynamics.cli_io`); files are written atomically.
 """
 
 from __future__ import annotations
@@ -13,7 +17,20 @@ import sys
 
 from dynamics.jsonio import dumps
 
-__all__ = ["add_oracle_parsers", "print_table", "emit"]
+__all__ = ["BOUNDS", "add_oracle_parsers", "print_table", "emit"]
+
+#: The command line's bounds: (low, high) of each number (sizes included). The physics
+#: functions accept more; these keep a command's time and memory bounded (measured on the
+#: project's 2-core machine, warm cache: ``path --points 10000`` 3 s; ``map`` 1000 x 1000
+#: 6 s and a 7 MB JSON file).
+BOUNDS = {
+    "q": (1e-3, 100.0),
+    "lhat": (0.0, 100.0),
+    "p": (0.0, 1e6),
+    "points": (2, 10_000),
+    "q_points": (1, 1000),
+    "alpha_points": (1, 1000),
+}
 
 
 # --------------------------------------------------------------------------- output helpers
@@ -49,14 +66,35 @@ def emit(payload: dict, as_json: bool, table=None):
 def _add_common(p, plot=True):
     p.add_argument("--json", action="store_true", help="print one JSON object (for machines)")
     if plot:
-        p.add_argument("--plot", metavar="FILE", help="write a PNG figure")
+        p.add_argument("--plot", metavar="FILE", help="write a PNG figure (its folder must exist)")
+
+
+def _num(name, value, **kw):
+    """``value`` checked against :data:`BOUNDS` [name]."""
+    from .validation import check_real
+
+    low, high = BOUNDS[name]
+    return check_real(name, value, low, high, **kw)
+
+
+def _count(name, value):
+    from .validation import check_int
+
+    low, high = BOUNDS[name]
+    return check_int(name, value, low, high)
+
+
+def _png(name, path):
+    from .cli_io import check_output_file
+
+    return None if path is None else check_output_file(name, path, (".png",))
 
 
 # --------------------------------------------------------------------------- commands
 def _run_alpha_max(args) -> int:
     from .equilibrium import alpha_max
 
-    r = alpha_max(args.q)
+    r = alpha_max(_num("q", args.q))
     payload = {"q": r.q, "alpha_max_deg": r.alpha_max_deg, "max_deflection": r.max_deflection,
                "p_at_max_deflection": r.p_at_max_deflection, "message": r.message}
 
@@ -73,8 +111,10 @@ def _run_alpha_max(args) -> int:
 def _run_path(args) -> int:
     from .equilibrium import loading_path
 
-    path = loading_path(args.q, math.radians(_deg(args.alpha_deg)), args.points, args.lhat,
-                        stability=not args.no_stability)
+    q, lhat, points = _num("q", args.q), _num("lhat", args.lhat), _count("points", args.points)
+    alpha = math.radians(_deg(args.alpha_deg))
+    plot = _png("plot", args.plot)
+    path = loading_path(q, alpha, points, lhat, stability=not args.no_stability)
     payload = {
         "q": path.q, "alpha_deg": math.degrees(path.alpha), "lhat": path.lhat,
         "restabilizes": path.restabilizes, "p": path.p, "theta_l": path.theta_l, "u1": path.u1,
@@ -98,18 +138,23 @@ def _run_path(args) -> int:
             after = "" if e.theta_l_after is None else f" -> theta_l = {e.theta_l_after:.6g}"
             print(f"event {e.kind}: p = {e.p:.6g}, theta_l = {e.theta_l:.6g}{after}")
 
-    emit(payload, args.json, table)
-    if args.plot:
+    if plot:
+        from .cli_io import OutputSet
         from .figures import plot_path
 
-        plot_path(path, args.plot)
+        with OutputSet() as outs:
+            plot_path(path, outs.temp(plot))
+    emit(payload, args.json, table)
     return 0
 
 
 def _run_equilibria(args) -> int:
     from .equilibrium import equilibria
 
-    res = equilibria(args.q, math.radians(_deg(args.alpha_deg)), args.p, args.lhat)
+    q, p, lhat = _num("q", args.q), _num("p", args.p), _num("lhat", args.lhat)
+    alpha = math.radians(_deg(args.alpha_deg))
+    plot = _png("plot", args.plot)
+    res = equilibria(q, alpha, p, lhat)
     eqs = [e.as_dict() for e in res]
     payload = {"q": res.q, "alpha_deg": math.degrees(res.alpha), "p": res.p, "lhat": res.lhat,
                "equilibria": eqs, "message": res.message}
@@ -123,35 +168,42 @@ def _run_equilibria(args) -> int:
         if res.status:
             print(res.message)
 
-    emit(payload, args.json, table)
-    if args.plot:
+    if plot:
+        from .cli_io import OutputSet
         from .figures import plot_equilibria
 
-        plot_equilibria(res, args.plot)
+        with OutputSet() as outs:
+            plot_equilibria(res, outs.temp(plot))
+    emit(payload, args.json, table)
     return 0
 
 
 def _run_map(args) -> int:
     import numpy as np
 
+    from .cli_io import OutputSet, check_output_file
     from .equilibrium import restabilization_map
-    from .validation import check_int, check_real
+    from .validation import check_real
 
-    check_real("q_min", args.q_min, 0.0, low_open=True)
-    check_real("q_max", args.q_max, args.q_min)
-    check_int("q_points", args.q_points, 1, 100_000)
-    check_int("alpha_points", args.alpha_points, 1, 100_000)
-    _deg(args.alpha_max_deg)
-    qs = np.linspace(args.q_min, args.q_max, args.q_points)
-    als = np.radians(np.linspace(0.0, args.alpha_max_deg, args.alpha_points))
+    q_min = check_real("q_min", args.q_min, *BOUNDS["q"])
+    q_max = check_real("q_max", args.q_max, q_min, BOUNDS["q"][1])
+    q_points, alpha_points = _count("q_points", args.q_points), _count("alpha_points",
+                                                                      args.alpha_points)
+    alpha_top = _deg(args.alpha_max_deg)
+    plot = check_output_file("plot", args.plot, (".png",))
+    out_json = check_output_file("out_json", args.out_json)
+    if plot.resolve() == out_json.resolve():
+        raise ValueError(f"plot and out_json are the same file {str(plot)!r}; allowed: two files")
+    qs = np.linspace(q_min, q_max, q_points)
+    als = np.radians(np.linspace(0.0, alpha_top, alpha_points))
     m = restabilization_map(qs, als)
     payload = {"q": m.q, "alpha_deg": np.degrees(m.alpha), "alpha_max_deg": np.degrees(m.alpha_max),
                "max_deflection": m.max_deflection, "restabilizes": m.restabilizes}
-    with open(args.out_json, "w") as fh:
-        fh.write(dumps(payload))
     from .figures import plot_map
 
-    plot_map(m, args.plot)
+    with OutputSet() as outs:
+        outs.temp(out_json).write_text(dumps(payload))
+        plot_map(m, outs.temp(plot))
 
     def table():
         step = max(1, len(qs) // 15)
@@ -167,7 +219,7 @@ def _run_map(args) -> int:
 def _run_figures(args) -> int:
     from .figures import paper_figures
 
-    written = paper_figures(args.out, lhat=args.lhat)
+    written = paper_figures(args.out, lhat=_num("lhat", args.lhat))
     if args.json:
         print(json.dumps({"figures": written}))
     else:
@@ -188,17 +240,20 @@ def add_oracle_parsers(subparsers) -> None:
     p = subparsers.add_parser("alpha-max", help="largest tilt with restabilization, alpha_max(q)",
                               description="alpha_max(q) to 1e-12 rad and the largest tip deflection "
                               "u2/lbar along the loading path there (paper Fig. 5).")
-    p.add_argument("--q", type=float, required=True, help="stiffness ratio 16 k lbar^3/(27 pi^2 B) > 0")
+    p.add_argument("--q", type=float, required=True,
+                   help="stiffness ratio 16 k lbar^3/(27 pi^2 B), in [1e-3, 100]")
     _add_common(p, plot=False)
     p.set_defaults(func=_run_alpha_max)
 
     p = subparsers.add_parser("path", help="the loading path under increasing load",
                               description="The equilibrium path from p = 0 under a monotonically "
                               "increasing load: restabilizing loop, or ejection (paper Fig. 4).")
-    p.add_argument("--q", type=float, required=True, help="stiffness ratio > 0")
+    p.add_argument("--q", type=float, required=True, help="stiffness ratio q, in [1e-3, 100]")
     p.add_argument("--alpha-deg", type=float, required=True, help="tilt [deg] in [0, 90)")
-    p.add_argument("--lhat", type=float, default=0.5, help="inside length lhat/lbar >= 0 (default 0.5)")
-    p.add_argument("--points", type=int, default=200, help="number of points (default 200)")
+    p.add_argument("--lhat", type=float, default=0.5,
+                   help="inside length lhat/lbar, in [0, 100] (dynamics only: frequencies)")
+    p.add_argument("--points", type=int, default=200,
+                   help=f"number of points along the path, in [2, {BOUNDS['points'][1]}]")
     p.add_argument("--no-stability", action="store_true", help="skip the vibration analysis")
     _add_common(p)
     p.set_defaults(func=_run_path)
@@ -206,29 +261,39 @@ def add_oracle_parsers(subparsers) -> None:
     p = subparsers.add_parser("equilibria", help="every first-mode equilibrium at one load",
                               description="All first-mode equilibria at (q, alpha, p) with the three "
                               "lowest omega^2/Omega^2 and stability (paper Secs. III.A-B).")
-    p.add_argument("--q", type=float, required=True, help="stiffness ratio > 0")
+    p.add_argument("--q", type=float, required=True, help="stiffness ratio q, in [1e-3, 100]")
     p.add_argument("--alpha-deg", type=float, required=True, help="tilt [deg] in [0, 90)")
-    p.add_argument("--p", type=float, required=True, help="load P/(k lbar) >= 0")
-    p.add_argument("--lhat", type=float, default=0.5, help="inside length lhat/lbar >= 0 (default 0.5)")
+    p.add_argument("--p", type=float, required=True, help="load P/(k lbar), in [0, 1e6]")
+    p.add_argument("--lhat", type=float, default=0.5,
+                   help="inside length lhat/lbar, in [0, 100] (dynamics only: frequencies)")
     _add_common(p)
     p.set_defaults(func=_run_equilibria)
 
     p = subparsers.add_parser("map", help="the (q, alpha) restabilization region (paper Fig. 5)",
                               description="The restabilization region with alpha_max(q) and the "
                               "inset of the largest deflection; writes a PNG and a JSON file.")
-    p.add_argument("--q-min", type=float, default=0.01)
-    p.add_argument("--q-max", type=float, default=1.0)
-    p.add_argument("--q-points", type=int, default=100)
+    p.add_argument("--q-min", type=float, default=0.01,
+                   help="smallest q of the grid, in [1e-3, 100]")
+    p.add_argument("--q-max", type=float, default=1.0, help="largest q of the grid, in [q-min, 100]")
+    p.add_argument("--q-points", type=int, default=100,
+                   help=f"number of q values, in [1, {BOUNDS['q_points'][1]}]")
     p.add_argument("--alpha-max-deg", type=float, default=90.0 - 1e-9,
-                   help="largest tilt of the grid [deg] (default just below 90)")
-    p.add_argument("--alpha-points", type=int, default=100)
-    p.add_argument("--plot", metavar="FILE", default="restabilization_map.png")
-    p.add_argument("--out-json", metavar="FILE", default="restabilization_map.json")
+                   help="largest tilt of the grid [deg], in [0, 90)")
+    p.add_argument("--alpha-points", type=int, default=100,
+                   help=f"number of tilts, in [1, {BOUNDS['alpha_points'][1]}]")
+    p.add_argument("--plot", metavar="FILE", default="restabilization_map.png",
+                   help="PNG figure to write (its folder must exist)")
+    p.add_argument("--out-json", metavar="FILE", default="restabilization_map.json",
+                   help="JSON file of the map to write (its folder must exist)")
     p.add_argument("--json", action="store_true", help="also print the JSON object")
     p.set_defaults(func=_run_map)
 
-    p = subparsers.add_parser("figures", help="regenerate the paper's theory figures as PNGs")
-    p.add_argument("--out", metavar="DIR", default="figures", help="output folder (default figures)")
-    p.add_argument("--lhat", type=float, default=0.5, help="inside length for the stability analysis")
+    p = subparsers.add_parser("figures", help="regenerate the paper's theory figures as PNGs",
+                              description="Regenerate the paper's theory figures (Figs. 2-6, 8) "
+                              "from the oracle as PNG files in one folder (a minute or two).")
+    p.add_argument("--out", metavar="DIR", default="figures",
+                   help="output folder (created if missing)")
+    p.add_argument("--lhat", type=float, default=0.5,
+                   help="inside length lhat/lbar of the stability analysis, in [0, 100]")
     p.add_argument("--json", action="store_true", help="print the list of files as JSON")
     p.set_defaults(func=_run_figures)

@@ -14,8 +14,11 @@ displacements [lbar], tip rotation [rad], configurational force [k lbar] (so tha
 ``l_in + F_c = p cos(alpha)`` in equilibrium), kinetic and potential energy [B/lbar]
 (potential = bending + spring + the dead load's potential, so that kinetic + potential is
 conserved at constant load without damping). ``--json`` prints one JSON object: the events,
-the final state, the energy drift, the wall time. Bad input prints one line on stderr and
-exits with status 2; a diverged or failed integration exits with status 1.
+the final state, the energy drift, the wall time. Bad input (a number out of range, more
+than :data:`MAX_STEPS` steps, an output path whose folder does not exist) prints one line on
+stderr and exits with status 2 before anything is computed; a diverged or failed
+integration exits with status 1. The CSV, the plot and the GIF are written atomically and
+together (:class:`dynamics.cli_io.OutputSet`): a failure leaves none of them.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ CSV_COLUMNS = ("t", "p", "alpha", "l_in", "u1", "u2", "theta_tip", "F_c", "kinet
 
 #: Runs with more env steps than this show a progress bar (on a terminal).
 PROGRESS_STEPS = 5000
+#: The largest number of output steps ``t_end / dt`` (about 200 MB of memory and of CSV).
+MAX_STEPS = 2_000_000
 
 
 def add_simulate_parser(subparsers) -> None:
@@ -47,25 +52,26 @@ def add_simulate_parser(subparsers) -> None:
                    help="stiffness ratio 16 k lbar^3/(27 pi^2 B) > 0")
     p.add_argument("--alpha-deg", required=True, metavar="A", help="tilt [deg] in [0, 90)")
     p.add_argument("--lhat", default="0.5", metavar="L",
-                   help="inside length lhat/lbar >= 0 (default 0.5)")
+                   help="inside length lhat/lbar >= 0")
     p.add_argument("--damping", default="0", metavar="C",
-                   help="viscous damping c >= 0 per unit length, in sqrt(gamma B)/lbar^2 "
-                   "(default 0)")
+                   help="viscous damping c >= 0 per unit length, in sqrt(gamma B)/lbar^2")
     p.add_argument("--p-final", required=True, metavar="PF", help="final load P/(k lbar) >= 0")
     p.add_argument("--ramp-time", required=True, metavar="TR",
                    help="ramp duration [T0] >= 0 (0: a step load on the rod at rest)")
-    p.add_argument("--t-end", required=True, metavar="T", help="end time [T0] > 0")
+    p.add_argument("--t-end", required=True, metavar="T",
+                   help=f"end time [T0] > 0 (at most {MAX_STEPS:,} steps of --dt)")
     p.add_argument("--modes", default=None, metavar="N",
                    help="number of rotation modes N in [1, 64] (default 3 for env, 12 for "
                    "reference)")
     p.add_argument("--dt", default="0.05", metavar="DT",
-                   help="env step / output interval [T0] > 0 (default 0.05)")
+                   help="env step / output interval [T0], in (0, t_end]")
     p.add_argument("--method", default="env", metavar="{env,reference}",
                    help="env: the environments' fixed-step Gauss integrator; reference: scipy "
                    "solve_ivp (DOP853, tight tolerances) on the same equations")
-    p.add_argument("--out", required=True, metavar="CSV", help="trajectory CSV file to write")
-    p.add_argument("--plot", metavar="FILE", help="write a PNG plot of the trajectory")
-    p.add_argument("--gif", metavar="FILE", help="write an animated GIF of the rod")
+    p.add_argument("--out", required=True, metavar="CSV",
+                   help="trajectory CSV file to write (its folder must exist)")
+    p.add_argument("--plot", metavar="FILE", help="write a PNG plot of the trajectory (.png)")
+    p.add_argument("--gif", metavar="FILE", help="write an animated GIF of the rod (.gif)")
     p.add_argument("--json", action="store_true", help="print a JSON summary (for machines)")
     p.set_defaults(func=run_simulate)
 
@@ -86,6 +92,31 @@ def _parse(args):
     if t_end / dt > 5e7:
         raise ValueError(f"t_end / dt = {t_end / dt:g} steps is too many; allowed: <= 5e7")
     return q, alpha_deg, lhat, damping, p_final, ramp_time, t_end, dt, modes
+
+
+def _check_outputs(args, t_end, dt):
+    """The sizes and the output paths, checked before anything is computed."""
+    from .cli_io import check_output_file
+
+    if dt > t_end:
+        raise ValueError(f"dt = {dt:g} T0 is larger than t_end = {t_end:g} T0; allowed: "
+                         "0 < dt <= t_end")
+    if t_end / dt > MAX_STEPS:
+        raise ValueError(f"t_end / dt = {t_end / dt:.3g} steps is too many; allowed: <= "
+                         f"{MAX_STEPS:.3g} (about 200 MB): raise --dt or lower --t-end")
+    paths = {"out": check_output_file("out", args.out)}
+    if args.plot:
+        paths["plot"] = check_output_file("plot", args.plot, (".png",))
+    if args.gif:
+        paths["gif"] = check_output_file("gif", args.gif, (".gif",))
+    seen = {}
+    for name, path in paths.items():
+        key = path.resolve()
+        if key in seen:
+            raise ValueError(f"{seen[key]} and {name} are the same file {str(path)!r}; "
+                             "allowed: distinct files")
+        seen[key] = name
+    return paths
 
 
 def _int_like(text):
@@ -137,7 +168,7 @@ def _plot(path, res, q, alpha, lhat):
     ax[2].legend()
     fig.suptitle(f"q = {q:g}, alpha = {math.degrees(alpha):g} deg, lhat = {lhat:g}: {res.message}")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
 
 
@@ -183,6 +214,8 @@ def run_simulate(args) -> int:
     """Run ``rodsleeve simulate``; returns the exit status (2 on bad input)."""
     try:
         q, alpha_deg, lhat, damping, p_final, ramp_time, t_end, dt, modes = _parse(args)
+        paths = _check_outputs(args, t_end, dt)
+        from .cli_io import OutputSet
         from .simulation import ramp, simulate
 
         alpha = math.radians(alpha_deg)
@@ -191,11 +224,12 @@ def run_simulate(args) -> int:
                        n_modes=modes, method=args.method,
                        breakpoints=(ramp_time,) if ramp_time > 0 else (),
                        progress=n_steps > PROGRESS_STEPS and sys.stderr.isatty())
-        _write_csv(args.out, res)
-        if args.plot:
-            _plot(args.plot, res, q, alpha, lhat)
-        if args.gif:
-            _gif(args.gif, res)
+        with OutputSet() as outs:
+            _write_csv(outs.temp(paths["out"]), res)
+            if args.plot:
+                _plot(outs.temp(paths["plot"]), res, q, alpha, lhat)
+            if args.gif:
+                _gif(outs.temp(paths["gif"]), res)
     except ValueError as exc:
         print(f"rodsleeve simulate: {exc}", file=sys.stderr)
         return 2

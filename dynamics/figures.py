@@ -350,17 +350,28 @@ def _fig8(out, lhat):
 
 
 def paper_figures(out_dir: str, lhat: float = 0.5) -> list[str]:
-    """Write every theory figure of the paper into ``out_dir``; returns the file names."""
+    """Write every theory figure of the paper into ``out_dir`` (created if missing); returns
+    the file names. The folder is checked before anything is computed; the figures are
+    drawn into a temporary folder inside it and renamed into place together, so a failure
+    leaves none of them (:class:`dynamics.cli_io.OutputSet`)."""
+    import tempfile
+
+    from .cli_io import OutputSet, check_output_dir
     from .validation import check_real
 
-    lhat = check_real("lhat", lhat, 0.0)
-    os.makedirs(out_dir, exist_ok=True)
-    return [
-        _fig2(out_dir, lhat),
-        _fig3(out_dir, lhat),
-        _fig4(out_dir, 0.3, (20.0, 26.78, 40.0), lhat),
-        _fig4(out_dir, 0.7, (3.0, 5.49, 11.0), lhat),
-        _fig5(out_dir),
-        _fig6(out_dir, lhat),
-        _fig8(out_dir, lhat),
-    ]
+    lhat = check_real("lhat", lhat, 0.0, 100.0)
+    out = check_output_dir("out", out_dir)
+    with OutputSet() as outs:
+        outs.folder(out)
+        tmp = outs.scratch(tempfile.mkdtemp(prefix=".figures.", dir=out))
+        names = [
+            _fig2(str(tmp), lhat),
+            _fig3(str(tmp), lhat),
+            _fig4(str(tmp), 0.3, (20.0, 26.78, 40.0), lhat),
+            _fig4(str(tmp), 0.7, (3.0, 5.49, 11.0), lhat),
+            _fig5(str(tmp)),
+            _fig6(str(tmp), lhat),
+            _fig8(str(tmp), lhat),
+        ]
+        written = [str(outs.adopt(n, out / os.path.basename(n))) for n in names]
+    return written

@@ -2,7 +2,9 @@
 
 Registration (:func:`add_training_parsers`) imports nothing heavy; torch, stable-baselines3,
 numba and matplotlib are imported when a command runs. A ``ValueError`` (an unknown env id,
-algorithm or config key, a bad argument) prints one line on stderr and returns 2.
+algorithm or config key, a bad argument, a bad path) prints one line on stderr and returns 2.
+Numbers and paths are checked before anything is trained (:data:`BOUNDS`); ``compare``
+writes its PNG atomically.
 """
 
 from __future__ import annotations
@@ -16,6 +18,39 @@ from dynamics.jsonio import dumps
 __all__ = ["add_training_parsers", "run_compare", "run_evaluate", "run_train"]
 
 _IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+
+#: Bounds of the integer options (inclusive), checked before anything is computed.
+BOUNDS = {
+    "timesteps": (1, 10**9),
+    "seed": (0, 2**31 - 1),
+    "n_envs": (1, 4096),
+    "eval_freq": (0, 10**9),
+    "eval_episodes": (1, 10_000),
+    "checkpoint_freq": (0, 10**9),
+    "episodes": (1, 100_000),
+    "ramp_rates": (2, 10_000),
+    "dpi": (20, 600),
+}
+
+
+def _check_ints(args, names):
+    from dynamics.validation import check_int
+
+    for name in names:
+        value = getattr(args, name, None)
+        if value is not None:
+            check_int(name, value, *BOUNDS[name])
+
+
+def _check_run_dir(name, path):
+    import pathlib
+
+    p = pathlib.Path(path)
+    if not p.is_dir():
+        why = "is a file" if p.exists() else "does not exist"
+        raise ValueError(f"{name} = {str(path)!r} {why}; allowed: a run folder of `rodsleeve "
+                         "train`")
+    return p
 
 
 def _guard(func):
@@ -51,11 +86,14 @@ def add_training_parsers(subparsers) -> None:
         default=None,
         help="environment steps (default: the config's n_timesteps)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0,
+                   help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}]")
     p.add_argument(
-        "--n-envs", type=int, default=None, help="rods stepped together (default: the config's)"
+        "--n-envs", type=int, default=None,
+        help=f"rods stepped together, at most {BOUNDS['n_envs'][1]} (default: the config's)"
     )
-    p.add_argument("--out", default="runs", help="folder of the run folders")
+    p.add_argument("--out", default="runs", metavar="DIR",
+                   help="folder of the run folders (created if missing)")
     p.add_argument(
         "--config",
         default=None,
@@ -75,8 +113,10 @@ def add_training_parsers(subparsers) -> None:
     p.add_argument(
         "--eval-freq", type=int, default=None, help="validation every N steps (0: only at the end)"
     )
-    p.add_argument("--eval-episodes", type=int, default=None)
-    p.add_argument("--checkpoint-freq", type=int, default=None, help="0: no checkpoints")
+    p.add_argument("--eval-episodes", type=int, default=None,
+                   help="episodes of each validation (default: the config's)")
+    p.add_argument("--checkpoint-freq", type=int, default=None,
+                   help="checkpoint every N steps (0: no checkpoints; default: the config's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_guard(run_train))
@@ -92,7 +132,9 @@ def add_training_parsers(subparsers) -> None:
         "kind. Writes evaluation_<scene>.json into the run folder.",
     )
     p.add_argument("run_dir", help="a run folder written by `rodsleeve train`")
-    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--episodes", type=int, default=100,
+                   help=f"episodes of the agent and of each baseline, in [1, "
+                   f"{BOUNDS['episodes'][1]}]")
     p.add_argument(
         "--seed", type=int, default=None, help="seed of the first episode (default 10000)"
     )
@@ -109,7 +151,8 @@ def add_training_parsers(subparsers) -> None:
         help="rates in the constant-ramp sweep (default 200, refined near the best)",
     )
     p.add_argument("--no-baselines", action="store_true", help="evaluate the agent only")
-    p.add_argument("--which", default="best", choices=("best", "final"))
+    p.add_argument("--which", default="best", choices=("best", "final"),
+                   help="best: the model of the best validation; final: the last one")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=_guard(run_evaluate))
 
@@ -122,16 +165,26 @@ def add_training_parsers(subparsers) -> None:
         "quasi-static loading path.",
     )
     p.add_argument("run_dirs", nargs="+", help="run folders")
-    p.add_argument("--out", default="compare.png", help="PNG file")
+    p.add_argument("--out", default="compare.png", metavar="FILE",
+                   help="PNG file to write (its folder must exist)")
     p.add_argument("--seed", type=int, default=None, help="seed of the episode (default 10000)")
-    p.add_argument("--scene", default="config", choices=("config", "fixed"))
+    p.add_argument("--scene", default="config", choices=("config", "fixed"),
+                   help="config: the run's randomized scene at --seed; fixed: the nominal scene")
     p.add_argument("--dpi", type=int, default=90, help="resolution of the PNG (12 x 8.5 in)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_guard(run_compare))
 
 
 def run_train(args: argparse.Namespace) -> int:
+    from dynamics.cli_io import check_output_dir
+
     from .args import DEFAULT_RUN_NAME, TrainArgs
+
+    _check_ints(args, ("timesteps", "seed", "n_envs", "eval_freq", "eval_episodes",
+                       "checkpoint_freq"))
+    check_output_dir("out", args.out)
+    if args.config is not None and not os.path.isfile(args.config):
+        raise ValueError(f"config = {args.config!r} is not a file; allowed: a YAML file")
     from .train import train
 
     targs = TrainArgs(
@@ -166,6 +219,8 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    _check_ints(args, ("episodes", "seed", "ramp_rates"))
+    _check_run_dir("run_dir", args.run_dir)
     from .evaluate import EVAL_SEED, evaluate_run
 
     rep = evaluate_run(
@@ -185,16 +240,24 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def run_compare(args: argparse.Namespace) -> int:
+    from dynamics.cli_io import OutputSet, check_output_file
+
+    _check_ints(args, ("seed", "dpi"))
+    for d in args.run_dirs:
+        _check_run_dir("run_dirs", d)
+    out = check_output_file("out", args.out, (".png",))
     from .compare import compare
     from .evaluate import EVAL_SEED
 
-    res = compare(
-        args.run_dirs,
-        out=args.out,
-        seed=EVAL_SEED if args.seed is None else args.seed,
-        scene=args.scene,
-        dpi=args.dpi,
-    )
+    with OutputSet() as outs:
+        res = compare(
+            args.run_dirs,
+            out=str(outs.temp(out)),
+            seed=EVAL_SEED if args.seed is None else args.seed,
+            scene=args.scene,
+            dpi=args.dpi,
+        )
+    res["plot"] = str(out)
     if args.json:
         print(dumps(res, indent=1))
     else:
