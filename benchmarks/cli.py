@@ -324,7 +324,7 @@ def run_bench(args: argparse.Namespace) -> int:
 
     from benchmarks.speed_error import machine_info
 
-    if args.out:
+    if args.out is not None:
         from dynamics.cli_io import check_output_dir
 
         check_output_dir("out", args.out)

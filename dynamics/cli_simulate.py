@@ -105,9 +105,9 @@ def _check_outputs(args, t_end, dt):
         raise ValueError(f"t_end / dt = {t_end / dt:.3g} steps is too many; allowed: <= "
                          f"{MAX_STEPS:.3g} (about 200 MB): raise --dt or lower --t-end")
     paths = {"out": check_output_file("out", args.out)}
-    if args.plot:
+    if args.plot is not None:
         paths["plot"] = check_output_file("plot", args.plot, (".png",))
-    if args.gif:
+    if args.gif is not None:
         paths["gif"] = check_output_file("gif", args.gif, (".gif",))
     seen = {}
     for name, path in paths.items():
@@ -226,9 +226,9 @@ def run_simulate(args) -> int:
                        progress=n_steps > PROGRESS_STEPS and sys.stderr.isatty())
         with OutputSet() as outs:
             _write_csv(outs.temp(paths["out"]), res)
-            if args.plot:
+            if "plot" in paths:
                 _plot(outs.temp(paths["plot"]), res, q, alpha, lhat)
-            if args.gif:
+            if "gif" in paths:
                 _gif(outs.temp(paths["gif"]), res)
     except ValueError as exc:
         print(f"rodsleeve simulate: {exc}", file=sys.stderr)
