@@ -68,3 +68,36 @@ def test_packaging_metadata():
     packages = meta["tool"]["setuptools"]["packages"]
     assert {"benchmarks", "dynamics", "envs", "rodsleeve", "training"} <= set(packages)
     assert meta["project"]["scripts"]["rodsleeve"] == "rodsleeve_cli:main"
+
+
+#: What each package may import of the project (docs/architecture.md, "Packages").
+ALLOWED = {
+    "dynamics": set(),
+    "envs": {"dynamics"},
+    "training": {"dynamics", "envs"},
+    "benchmarks": {"dynamics", "envs"},
+    "rodsleeve": {"envs", "dynamics", "rodsleeve_cli"},
+}
+#: Known breaks of the rules, for the lead to remove (envs/policies.best_policy imports
+#: training; the demo has its own copy in training/cli_demo.py).
+KNOWN = {("envs/policies.py", "training")}
+
+
+def test_packages_import_only_the_layers_below():
+    import ast
+
+    found = set()
+    for pkg, allowed in ALLOWED.items():
+        for f in sorted((ROOT / pkg).glob("*.py")):
+            for node in ast.walk(ast.parse(f.read_text())):
+                names = []
+                if isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names = [node.module]
+                for n in names:
+                    top = n.split(".")[0]
+                    if top in set(ALLOWED) | {"rodsleeve_cli"} and top != pkg \
+                            and top not in allowed:
+                        found.add((f"{pkg}/{f.name}", top))
+    assert found - KNOWN == set()
