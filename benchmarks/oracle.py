@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from benchmarks.common import fmt_time
+
 __all__ = ["bench_oracle", "time_call"]
 
 
@@ -69,17 +71,9 @@ def bench_oracle(quick: bool = False) -> list[dict]:
 def print_rows(rows) -> None:
     print(f"{'oracle benchmark':58s} {'measured':>12s} {'target':>10s}")
     for r in rows:
-        tgt = "" if r["target_s"] is None else _fmt_time(r["target_s"])
+        tgt = "" if r["target_s"] is None else fmt_time(r["target_s"])
         ok = "" if r["target_s"] is None else ("  ok" if r["seconds"] <= r["target_s"] else "  MISSED")
-        print(f"{r['name']:58s} {_fmt_time(r['seconds']):>12s} {tgt:>10s}{ok}   [{r['scene']}]")
-
-
-def _fmt_time(s: float) -> str:
-    if s < 1e-3:
-        return f"{s * 1e6:.1f} us"
-    if s < 1.0:
-        return f"{s * 1e3:.2f} ms"
-    return f"{s:.2f} s"
+        print(f"{r['name']:58s} {fmt_time(r['seconds']):>12s} {tgt:>10s}{ok}   [{r['scene']}]")
 
 
 if __name__ == "__main__":

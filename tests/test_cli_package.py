@@ -79,7 +79,8 @@ ALLOWED = {
     "rodsleeve": {"envs", "dynamics", "rodsleeve_cli"},
 }
 #: Known breaks of the rules, for the lead to remove (envs/policies.best_policy imports
-#: training; the demo has its own copy in training/cli_demo.py).
+#: training; the demo has its own copy in training/cli_demo.py). The test fails once one is
+#: fixed, so that this set is emptied with it.
 KNOWN = {("envs/policies.py", "training")}
 
 
@@ -100,4 +101,4 @@ def test_packages_import_only_the_layers_below():
                     if top in set(ALLOWED) | {"rodsleeve_cli"} and top != pkg \
                             and top not in allowed:
                         found.add((f"{pkg}/{f.name}", top))
-    assert found - KNOWN == set()
+    assert found == KNOWN

@@ -1,5 +1,6 @@
 """``rodsleeve demo`` (training/cli_demo.py): its outputs, the GIF's frames spread over the
-episode, its errors, and the layering rule that ``envs`` imports nothing from ``training``."""
+episode, its errors (the layering rule, ``envs`` imports nothing from ``training``:
+tests/test_cli_package.py)."""
 
 import json
 
@@ -95,21 +96,3 @@ def test_registration_is_lightweight():
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
 
-
-@pytest.mark.xfail(strict=True, reason="envs/policies.py's best_policy still imports training "
-                   "(the demo's copy lives in training/cli_demo.py; the lead removes it)")
-def test_no_module_of_envs_imports_training():
-    import ast
-    import pathlib
-
-    root = pathlib.Path(__file__).resolve().parents[1]
-    offenders = []
-    for f in sorted((root / "envs").glob("*.py")):
-        for node in ast.walk(ast.parse(f.read_text())):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                names = [node.module]
-            offenders += [f"{f.name}: {n}" for n in names if n.split(".")[0] == "training"]
-    assert offenders == []
