@@ -124,3 +124,20 @@ def test_cache_info_and_clear(tmp_path, monkeypatch, capsys):
     assert rodsleeve_cli.main(["cache", "clear", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["bytes"] == 10
     assert not (tmp_path / "numba").exists()
+
+
+def test_first_run_notice_after_the_delay_only(tmp_path):
+    """The notice is one line, printed only when the command is still running after the
+    delay (a refusal in the first second prints nothing)."""
+    import io
+    import time
+
+    quick = io.StringIO()
+    n = nc._Notice(tmp_path, delay_s=0.5, stream=quick)
+    n.stop()
+    assert quick.getvalue() == ""
+    slow = io.StringIO()
+    n = nc._Notice(tmp_path, delay_s=0.05, stream=slow)
+    time.sleep(0.3)
+    n.stop()
+    assert slow.getvalue() == "rodsleeve: compiling kernels (first run only, about a minute)\n"
