@@ -126,7 +126,9 @@ def main(argv=None) -> int:
 
         notice = _numba_cache.first_run_notice()
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's final flush
+        return rc
     except BrokenPipeError:
         return _quiet_broken_pipe()
     except (ValueError, OSError) as exc:
