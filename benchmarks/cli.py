@@ -4,7 +4,7 @@
 
 Sections (in this order):
 
-- ``oracle``: :mod:`benchmarks.oracle` and ``dynamics.stability.benchmark_stability``
+- ``oracle``: :mod:`benchmarks.oracle` and ``benchmarks.oracle.benchmark_stability``
   (issue 2's speed figures);
 - ``model``: issue 3's figures with the functions of :mod:`benchmarks.model` (the
   standard scene, one rod and batched, against ``solve_ivp``; the hard scene in full runs),
@@ -98,10 +98,9 @@ def _say(quiet):
 _ORACLE_PROBE = """
 import json, sys
 from benchmarks import oracle as bench_oracle
-from dynamics.stability import benchmark_stability
 quick = sys.argv[1] == "1"
 rows = bench_oracle.bench_oracle(quick=quick)
-stab = benchmark_stability(repeat=20 if quick else 200, verbose=False)
+stab = bench_oracle.benchmark_stability(repeat=20 if quick else 200, verbose=False)
 print(json.dumps(dict(rows=rows, stability=stab)))
 """
 

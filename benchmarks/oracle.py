@@ -18,7 +18,7 @@ import numpy as np
 
 from benchmarks.common import fmt_time
 
-__all__ = ["bench_oracle", "time_call"]
+__all__ = ["bench_oracle", "benchmark_stability", "time_call"]
 
 
 def time_call(fn, repeats: int = 20, min_time: float = 0.2) -> float:
@@ -76,5 +76,67 @@ def print_rows(rows) -> None:
         print(f"{r['name']:58s} {fmt_time(r['seconds']):>12s} {tgt:>10s}{ok}   [{r['scene']}]")
 
 
+def benchmark_stability(repeat: int = 200, lhat: float = 0.5, verbose: bool = True) -> dict:
+    """Time the stability oracle on the paper's example states and print the figures.
+
+    Per call (median over the states of the mean of ``repeat`` calls), in microseconds:
+    ``vibration_frequencies`` (three lowest), ``lowest_omega2``, ``is_stable`` and, for a
+    ratio, ``vibration_frequencies_spectral`` (fewer repeats). Also the largest relative
+    difference between the two methods on those states. Returns the figures as a dict.
+    Timings on a shared machine are noisy: compare the ratios measured in one run.
+    """
+    from dynamics.stability import (is_stable, lowest_omega2, paper_example_states,
+                                    vibration_frequencies, vibration_frequencies_spectral)
+    from dynamics.validation import check_int
+
+    repeat = check_int("repeat", repeat, 1, 10**6)
+    states = paper_example_states()
+    for s in states:  # compile / load the caches
+        vibration_frequencies(*s, lhat)
+        lowest_omega2(*s, lhat)
+        is_stable(*s, lhat)
+
+    def per_call(fn, reps):
+        times = []
+        for s in states:
+            t0 = time.perf_counter()
+            for _ in range(reps):
+                fn(*s, lhat)
+            times.append((time.perf_counter() - t0) / reps)
+        return 1e6 * float(np.median(times)), 1e6 * float(np.max(times))
+
+    three = per_call(vibration_frequencies, repeat)
+    lowest = per_call(lowest_omega2, repeat)
+    flag = per_call(is_stable, repeat)
+    spectral = per_call(vibration_frequencies_spectral, max(1, repeat // 50))
+    worst = 0.0
+    nfev = []
+    for s in states:
+        a = vibration_frequencies(*s, lhat)
+        b = vibration_frequencies_spectral(*s, lhat)
+        nfev.append(a.nfev)
+        x, y = np.array(a.omega2), np.array(b.omega2)
+        worst = max(worst, float(np.max(np.abs(x - y) / np.abs(y))))
+    out = {
+        "states": len(states), "lhat": lhat,
+        "three_lowest_us": three[0], "three_lowest_max_us": three[1],
+        "lowest_us": lowest[0], "lowest_max_us": lowest[1],
+        "is_stable_us": flag[0], "spectral_us": spectral[0],
+        "max_rel_diff_methods": worst, "nfev": nfev,
+    }
+    if verbose:
+        print(f"stability oracle, paper's example states (q = 0.7, alpha = 5.49 deg, "
+              f"{len(states)} equilibria), lhat = {lhat}")
+        print(f"  three lowest omega^2 (shooting): {three[0]:8.1f} us per call "
+              f"(worst state {three[1]:.1f} us; {min(nfev)}-{max(nfev)} integrations)")
+        print(f"  lowest omega^2 only:             {lowest[0]:8.1f} us per call")
+        print(f"  is_stable (count below 0):       {flag[0]:8.1f} us per call")
+        print(f"  spectral (Chebyshev, reference): {spectral[0]:8.1f} us per call "
+              f"({spectral[0] / three[0]:.0f} x the shooting)")
+        print(f"  max relative difference between the methods: {worst:.2e}")
+    return out
+
+
 if __name__ == "__main__":
     print_rows(bench_oracle())
+    benchmark_stability()

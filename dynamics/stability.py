@@ -44,7 +44,7 @@ into a loop (``theta_l + alpha -> pi``), where an integration from the exit appr
 saddle of the pendulum and amplifies every error. Accuracy about ``1e-7`` relative on the
 three lowest roots (the grid error, fourth order; ~24 steps per unit of the largest local
 wavenumber times ``L``), about ``0.3 ms`` per equilibrium (``python -m dynamics.stability
---bench``).
+``python -m benchmarks.oracle``).
 
 ``vibration_frequencies_spectral`` discretizes the same boundary-value problem, with the
 moving-boundary unknown ``l~``, by Chebyshev collocation and solves the generalized matrix
@@ -107,7 +107,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from dataclasses import dataclass
 
 import numba
@@ -127,7 +126,7 @@ __all__ = [
     "count_below",
     "determinant",
     "signed_log_determinant",
-    "benchmark_stability",
+    "paper_example_states",
 ]
 
 #: ``Omega^2 T0^2 = (2 pi)^2``: ``omega^2`` in units of ``Omega^2`` times this is ``omega^2 T0^2``.
@@ -1211,8 +1210,8 @@ def vibration_frequencies_spectral(q: float, alpha: float, p: float, l_eq: float
     return _result(mu, 2, nfev, "spectral", lhat, success=False)
 
 
-# =========================================================================== benchmark
-def _paper_states():
+# =========================================================================== the paper's example states
+def paper_example_states():
     """The four first-mode equilibria at ``theta_l = 0.1 pi`` and ``pi/3`` (both roots of the
     cubic) at ``q = 0.7``, ``alpha = 5.49 deg`` (the paper's Fig. on det H), as
     ``(q, alpha, p, l_eq, exit_curvature)``; computed here from the cubic (paper Eq. cubica)."""
@@ -1235,75 +1234,14 @@ def _paper_states():
     return states
 
 
-def benchmark_stability(repeat: int = 200, lhat: float = 0.5, verbose: bool = True) -> dict:
-    """Time the stability oracle on the paper's example states and print the figures.
-
-    Per call (median over the states of the mean of ``repeat`` calls), in microseconds:
-    ``vibration_frequencies`` (three lowest), ``lowest_omega2``, ``is_stable`` and, for a
-    ratio, ``vibration_frequencies_spectral`` (fewer repeats). Also the largest relative
-    difference between the two methods on those states. Returns the figures as a dict.
-    Timings on a shared machine are noisy: compare the ratios measured in one run.
-    """
-    repeat = check_int("repeat", repeat, 1, 10**6)
-    states = _paper_states()
-    for s in states:  # compile / load the caches
-        vibration_frequencies(*s, lhat)
-        lowest_omega2(*s, lhat)
-        is_stable(*s, lhat)
-
-    def per_call(fn, reps):
-        times = []
-        for s in states:
-            t0 = time.perf_counter()
-            for _ in range(reps):
-                fn(*s, lhat)
-            times.append((time.perf_counter() - t0) / reps)
-        return 1e6 * float(np.median(times)), 1e6 * float(np.max(times))
-
-    three = per_call(vibration_frequencies, repeat)
-    lowest = per_call(lowest_omega2, repeat)
-    flag = per_call(is_stable, repeat)
-    spectral = per_call(vibration_frequencies_spectral, max(1, repeat // 50))
-    worst = 0.0
-    nfev = []
-    for s in states:
-        a = vibration_frequencies(*s, lhat)
-        b = vibration_frequencies_spectral(*s, lhat)
-        nfev.append(a.nfev)
-        x, y = np.array(a.omega2), np.array(b.omega2)
-        worst = max(worst, float(np.max(np.abs(x - y) / np.abs(y))))
-    out = {
-        "states": len(states), "lhat": lhat,
-        "three_lowest_us": three[0], "three_lowest_max_us": three[1],
-        "lowest_us": lowest[0], "lowest_max_us": lowest[1],
-        "is_stable_us": flag[0], "spectral_us": spectral[0],
-        "max_rel_diff_methods": worst, "nfev": nfev,
-    }
-    if verbose:
-        print(f"stability oracle, paper's example states (q = 0.7, alpha = 5.49 deg, "
-              f"{len(states)} equilibria), lhat = {lhat}")
-        print(f"  three lowest omega^2 (shooting): {three[0]:8.1f} us per call "
-              f"(worst state {three[1]:.1f} us; {min(nfev)}-{max(nfev)} integrations)")
-        print(f"  lowest omega^2 only:             {lowest[0]:8.1f} us per call")
-        print(f"  is_stable (count below 0):       {flag[0]:8.1f} us per call")
-        print(f"  spectral (Chebyshev, reference): {spectral[0]:8.1f} us per call "
-              f"({spectral[0] / three[0]:.0f} x the shooting)")
-        print(f"  max relative difference between the methods: {worst:.2e}")
-    return out
-
-
 def main(argv=None):
-    """``python -m dynamics.stability [--bench] [--repeat N]``."""
+    """``python -m dynamics.stability [--lhat L]``: the paper's example states (timings:
+    ``python -m benchmarks.oracle``)."""
     ap = argparse.ArgumentParser(prog="python -m dynamics.stability",
                                  description=__doc__.split("\n")[0])
-    ap.add_argument("--bench", action="store_true", help="run benchmark_stability()")
-    ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--lhat", type=float, default=0.5)
     args = ap.parse_args(argv)
-    if args.bench:
-        benchmark_stability(args.repeat, args.lhat)
-        return 0
-    for s in _paper_states():
+    for s in paper_example_states():
         r = vibration_frequencies(*s, args.lhat)
         print(f"p = {s[2]:.5f}, l_eq = {s[3]:+.5f}: omega^2/Omega^2 = "
               + ", ".join(f"{w:.6g}" for w in r.omega2)

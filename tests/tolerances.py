@@ -156,7 +156,7 @@ TRACK_AGENT_OVER_OPEN_LOOP = 0.5
 
 # --- benchmarks (issue 6) ----------------------------------------------------------------
 #: the convergence rates docs/benchmarks.md states for the error figures of `rodsleeve bench`
-#: (they must equal dynamics.bench_speed_error.RATE_CLAIMS, tested). In N (the fine series:
+#: (they must equal benchmarks.speed_error.RATE_CLAIMS, tested). In N (the fine series:
 #: each N at its scene's reference substeps, against the reference): spectral on the smooth
 #: scenes, at least this factor per two added modes where the error at N is above
 #: BENCH_MODES_FLOOR x the factor (the floor: the comparison's own error, ~1e-6). Measured
