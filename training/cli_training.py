@@ -110,6 +110,18 @@ def add_training_parsers(subparsers) -> None:
     )
     p.add_argument("--no-baselines", action="store_true", help="evaluate the agent only")
     p.add_argument("--which", default="best", choices=("best", "final"))
+    p.add_argument(
+        "--models",
+        default="default,reference",
+        help="models of the robustness table, comma-separated ('default': the run's own)",
+    )
+    p.add_argument(
+        "--delays", default="0,1", help="action delays [control steps] of the robustness table"
+    )
+    p.add_argument(
+        "--noises", default="0,0.01", help="observation noise std [lbar] of the robustness table"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=_guard(run_evaluate))
 
@@ -176,12 +188,23 @@ def run_evaluate(args: argparse.Namespace) -> int:
         ramp_rates=args.ramp_rates,
         scene=args.scene,
         which=args.which,
+        models=_csv(args.models, str, "--models"),
+        delays=_csv(args.delays, int, "--delays"),
+        noises=_csv(args.noises, float, "--noises"),
+        progress=not args.no_progress,
     )
     if args.json:
         print(dumps(rep.to_dict(), indent=1))
     else:
         print("\n".join(rep.summary_lines()))
     return 0
+
+
+def _csv(text, kind, flag):
+    try:
+        return tuple(kind(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise ValueError(f"{flag} {text!r} is not allowed; allowed: comma-separated values") from None
 
 
 def run_compare(args: argparse.Namespace) -> int:

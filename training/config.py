@@ -1,20 +1,41 @@
-"""Training configurations: one plain-data YAML file per algorithm, keyed by env id (rl-zoo3).
+"""Training configurations: one plain-data YAML file per algorithm in the rl-zoo3 layout.
 
-``training/configs/<algo>.yaml`` maps an env id (or ``default``) to an entry; the resolved
-entry of an env is ``default`` updated by the env's own entry (a shallow update, except for
-``env_kwargs``, ``reset_options`` and ``policy_kwargs``, which are merged key by key). Values
-are plain YAML data: numbers in scientific notation are written ``!!float 1e6``; no string is
-ever evaluated. Known keys (:data:`SPECIAL_KEYS`) configure the run; every other key must be
-a constructor argument of the SB3 algorithm (``learning_rate``, ``n_steps``, ...). An unknown
-key, an unknown env id or an unknown algorithm is a ``ValueError`` that names it and lists
-what is allowed; so is a value of the wrong type (one kind of error for the command line to
-print as one line, hence the ``noqa: TRY004`` marks).
+``training/configs/<algo>.yaml`` maps an env id (or ``default``) to an entry of rl-zoo3
+hyperparameters, which ``python -m rl_zoo3.train --conf-file`` reads as they are (tested with
+zoo's own loader): ``n_timesteps``, ``n_envs``, ``policy``, ``normalize``, ``env_kwargs``,
+``env_wrapper``, ``policy_kwargs`` (a ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``
+string, as zoo writes it), ``learning_rate`` (a number or ``"lin_<value>"``), ``noise_type``
+and ``noise_std`` (TD3/SAC), and the SB3 algorithm's constructor arguments. Entries share the
+``default`` entry through YAML merge keys (``<<: *default``). The per-episode scene ranges are
+an ``env_wrapper`` entry, ``training.wrappers.ResetOptions: {options: {damping: [lo, hi]}}``;
+action latency and sensor noise are ``training.wrappers.ActionDelay: {delay: [0, 1]}`` and
+``training.wrappers.ObservationNoise: {std: 0.01}``.
 
-Angles in ``env_kwargs`` and ``reset_options`` are in radians, as in every env constructor.
+Settings only ``rodsleeve train`` knows (validation, checkpoints, the batched env) live in the
+top-level entry ``rodsleeve`` (which zoo ignores), again keyed by ``default`` and env ids::
+
+    rodsleeve:
+      default: {batched: true, eval_freq: 200000, eval_episodes: 32, eval_seed: 20000}
+      RodSleeve/Restabilize-v0: {eval_freq: 250000}
+
+The resolved entry of an env (:func:`resolve_config`) is ``default``, the env's entry,
+``rodsleeve.default``, ``rodsleeve.<env id>`` and the command-line overrides, in that order
+(a shallow update, except for ``env_kwargs``, ``reset_options`` and ``policy_kwargs``, merged
+key by key), translated to the project's own keys (:data:`SPECIAL_KEYS`: ``policy_kwargs`` a
+dict with ``activation_fn`` a name, ``reset_options``, ``action_delay``,
+``observation_noise``, ``action_noise``). A file in the project's own layout (every key in
+one entry, ``activation_fn: tanh``) resolves the same way. Values are plain YAML data: the
+``policy_kwargs`` string is parsed (only ``dict(...)`` of literals and ``nn.<activation>``),
+never evaluated. An unknown key, an unknown env id or an unknown algorithm is a
+``ValueError`` that names it and lists what is allowed; so is a value of the wrong type (one
+kind of error for the command line to print as one line, hence the ``noqa: TRY004`` marks).
+
+Angles in ``env_kwargs`` and reset options are in radians, as in every env constructor.
 """
 
 from __future__ import annotations
 
+import ast
 import copy
 import inspect
 import pathlib
@@ -26,10 +47,13 @@ __all__ = [
     "ACTIVATIONS",
     "ALGOS",
     "CONFIG_DIR",
+    "PROJECT_ENTRY",
     "SPECIAL_KEYS",
+    "ZOO_KEYS",
     "algo_class",
     "check_env_id",
     "load_config",
+    "parse_policy_kwargs",
     "resolve_config",
 ]
 
@@ -56,8 +80,23 @@ SPECIAL_KEYS = {
     "eval_seed": "seed of the first validation episode (int)",
     "checkpoint_freq": "checkpoint every this many environment steps (int)",
     "learning_rate_schedule": "'constant' (default) or 'linear': learning_rate decays "
-    "linearly to 0 over the run",
+    "linearly to 0 over the run (zoo: learning_rate: lin_<value>)",
+    "action_delay": "control steps of action latency: an int or [lo, hi] drawn per episode "
+    "(zoo: env_wrapper training.wrappers.ActionDelay)",
+    "observation_noise": "std [lbar] of the noise on the measured positions l_in, u1, u2 "
+    "(zoo: env_wrapper training.wrappers.ObservationNoise)",
 }
+
+#: rl-zoo3 keys the project translates (:func:`_from_zoo`).
+ZOO_KEYS = ("env_wrapper", "noise_type", "noise_std")
+#: The zoo top-level entry that holds the project-only settings.
+PROJECT_ENTRY = "rodsleeve"
+_WRAPPERS = {
+    "training.wrappers.ResetOptions": ("reset_options", "options"),
+    "training.wrappers.ActionDelay": ("action_delay", "delay"),
+    "training.wrappers.ObservationNoise": ("observation_noise", "std"),
+}
+_NN_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu", "ELU": "elu", "LeakyReLU": "leaky_relu"}
 
 #: Activation names allowed in ``policy_kwargs.activation_fn``.
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
@@ -81,6 +120,9 @@ def check_algo(algo: str) -> str:
 def algo_class(algo: str):
     """The SB3 class of ``algo`` (imports stable-baselines3)."""
     check_algo(algo)
+    from .factory import require_training_deps
+
+    require_training_deps(f"the {algo} algorithm")
     import stable_baselines3 as sb3
 
     return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
@@ -123,11 +165,19 @@ def load_config(algo: str, path: str | pathlib.Path | None = None) -> dict:
     import envs
 
     for key in data:
-        if key != "default" and key not in envs.ENV_IDS:
+        if key not in ("default", PROJECT_ENTRY) and key not in envs.ENV_IDS:
             raise ValueError(
                 f"config file {str(path)!r} has the entry {key!r}, which is not "
-                f"an env id; allowed: 'default' or {list(envs.ENV_IDS)}"
+                f"an env id; allowed: 'default', {PROJECT_ENTRY!r} or {list(envs.ENV_IDS)}"
             )
+    proj = data.get(PROJECT_ENTRY) or {}
+    if not isinstance(proj, dict) or any(
+        k != "default" and k not in envs.ENV_IDS for k in proj
+    ):
+        raise ValueError(
+            f"config file {str(path)!r}: the {PROJECT_ENTRY!r} entry must map 'default' or "
+            f"env ids to project settings; allowed env ids: {list(envs.ENV_IDS)}"
+        )
     return data
 
 
@@ -140,7 +190,14 @@ def resolve_config(
     data = load_config(algo, path)
     where = f"{algo} config" if path is None else f"config {str(path)!r}"
     out: dict[str, Any] = {}
-    for part in (data.get("default") or {}, data.get(env_id) or {}, overrides or {}):
+    proj = data.get(PROJECT_ENTRY) or {}
+    zoo_parts = [data.get("default") or {}, data.get(env_id) or {}]
+    for part in zoo_parts:
+        if not isinstance(part, dict):
+            raise ValueError(f"{where}: an entry is not a mapping: {part!r}")  # noqa: TRY004
+    parts = [_from_zoo(dict(p), where, env_id) for p in zoo_parts]
+    parts += [proj.get("default") or {}, proj.get(env_id) or {}, overrides or {}]
+    for part in parts:
         if not isinstance(part, dict):
             raise ValueError(f"{where}: an entry is not a mapping: {part!r}")  # noqa: TRY004
         for key, val in part.items():
@@ -152,6 +209,87 @@ def resolve_config(
                 out[key] = copy.deepcopy(val)
     _check_entry(out, algo, env_id, where)
     return out
+
+
+def parse_policy_kwargs(text: str, where: str = "config") -> dict:
+    """rl-zoo3's ``policy_kwargs`` string (``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``)
+    as a dict with the activation's name (``"tanh"``), without evaluating it: only a
+    ``dict(...)`` call with literal values and ``nn.<activation>`` is allowed."""
+    bad = ValueError(
+        f"{where}: policy_kwargs {text!r} is not allowed; allowed: a mapping, or a string "
+        "'dict(key=literal, ..., activation_fn=nn.Tanh | nn.ReLU | nn.ELU | nn.LeakyReLU)'"
+    )
+    try:
+        node = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError:
+        raise bad from None
+    if not (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id == "dict"
+        and not node.args
+    ):
+        raise bad
+    out = {}
+    for kw in node.keywords:
+        val = kw.value
+        if kw.arg is None:
+            raise bad
+        if (
+            isinstance(val, ast.Attribute)
+            and isinstance(val.value, ast.Name)
+            and val.value.id in ("nn", "th.nn", "torch.nn")
+            and val.attr in _NN_ACTIVATIONS
+        ):
+            out[kw.arg] = _NN_ACTIVATIONS[val.attr]
+            continue
+        if isinstance(val, ast.Call) and isinstance(val.func, ast.Name) and val.func.id == "dict":
+            out[kw.arg] = parse_policy_kwargs(ast.unparse(val), where)
+            continue
+        try:
+            out[kw.arg] = ast.literal_eval(val)
+        except ValueError:
+            raise bad from None
+    return out
+
+
+def _from_zoo(part: dict, where: str, env_id: str) -> dict:
+    """One entry of zoo hyperparameters in the project's keys (see the module docstring)."""
+    pk = part.get("policy_kwargs")
+    if isinstance(pk, str):
+        part["policy_kwargs"] = parse_policy_kwargs(pk, f"{where}, {env_id}")
+    if "noise_type" in part or "noise_std" in part:
+        kind = str(part.pop("noise_type", "normal")).strip()
+        kinds = {"normal": "normal", "ornstein-uhlenbeck": "ornstein_uhlenbeck"}
+        if kind not in kinds:
+            raise ValueError(
+                f"{where}, {env_id}: noise_type {kind!r} is not allowed; allowed: "
+                f"{sorted(kinds)}"
+            )
+        part["action_noise"] = {"kind": kinds[kind], "sigma": float(part.pop("noise_std", 0.1))}
+    wrappers = part.pop("env_wrapper", None)
+    if wrappers is not None:
+        for item in wrappers if isinstance(wrappers, list) else [wrappers]:
+            name, kwargs = (item, {}) if isinstance(item, str) else (None, None)
+            if isinstance(item, dict) and len(item) == 1:
+                name, kwargs = next(iter(item.items()))
+            if name not in _WRAPPERS or not isinstance(kwargs, dict | None):
+                raise ValueError(
+                    f"{where}, {env_id}: env_wrapper {item!r} is not allowed; allowed: "
+                    f"{{name: {{argument: value}}}} with name in {sorted(_WRAPPERS)}"
+                )
+            key, arg = _WRAPPERS[name]
+            extra = set(kwargs or {}) - {arg}
+            if extra:
+                raise ValueError(
+                    f"{where}, {env_id}: env_wrapper {name} has the argument "
+                    f"{sorted(extra)[0]!r}; allowed: {arg!r}"
+                )
+            if arg in (kwargs or {}):
+                part[key] = kwargs[arg]
+            elif key != "reset_options":
+                part[key] = {"action_delay": 1, "observation_noise": 0.01}[key]
+    return part
 
 
 def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
@@ -207,6 +345,32 @@ def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
             f"{where}, {env_id}: normalize = {norm!r} is not allowed; allowed: "
             "true, false or a mapping of VecNormalize arguments"
         )
+    for key in ("learning_rate", "clip_range"):
+        val = cfg.get(key)
+        if isinstance(val, str):
+            try:
+                ok = val.startswith("lin_") and float(val[4:]) > 0
+            except ValueError:
+                ok = False
+            if not ok:
+                raise ValueError(
+                    f"{where}, {env_id}: {key} = {val!r} is not allowed; allowed: a number "
+                    "or 'lin_<positive number>' (linear decay to 0)"
+                )
+    if "action_delay" in cfg:
+        from .wrappers import check_delay
+
+        try:
+            check_delay(cfg["action_delay"])
+        except ValueError as exc:
+            raise ValueError(f"{where}, {env_id}: {exc}") from None
+    if "observation_noise" in cfg:
+        from .wrappers import check_noise
+
+        try:
+            check_noise(cfg["observation_noise"])
+        except ValueError as exc:
+            raise ValueError(f"{where}, {env_id}: {exc}") from None
     sched = cfg.get("learning_rate_schedule", "constant")
     if sched not in ("constant", "linear"):
         raise ValueError(

@@ -37,6 +37,9 @@ from dynamics.jsonio import dumps
 __all__ = [
     "DEFAULT_RAMP_RATES",
     "EVAL_SEED",
+    "ROBUSTNESS_DELAYS",
+    "ROBUSTNESS_MODELS",
+    "ROBUSTNESS_NOISES",
     "RAMP_SUCCESS_MIN",
     "EpisodeBatch",
     "EvaluationReport",
@@ -100,17 +103,33 @@ def rollout(
     policy_factory,
     seeds,
     trace_row: int | None = None,
+    action_delay=0,
+    observation_noise: float = 0.0,
+    progress=None,
 ) -> EpisodeBatch:
     """Run one episode per seed with the batch policy ``policy_factory(venv)`` (a callable
     ``obs (B, 16) -> actions (B, dim)``) in a native vector env; ``trace_row``: record that
-    row's trajectory (t, p, alpha, u2, u2_eq, l_in, l_eq, u_ref)."""
+    row's trajectory (t, p, alpha, u2, u2_eq, l_in, l_eq, u_ref). ``action_delay`` (control
+    steps) and ``observation_noise`` (std in lbar on l_in, u1, u2) are applied as the
+    wrappers of :mod:`training.wrappers` would (row ``i`` seeded with ``seeds[i]``).
+    ``progress``: a tqdm-like bar, advanced by rows x steps (``rows * max_episode_steps``
+    in all)."""
+    import envs
     from envs import _kernels as K
+
+    from .wrappers import BatchDelayNoise
 
     seeds = [int(s) for s in seeds]
     n = len(seeds)
     venv = _make_vec(env_id, n, env_kwargs)
+    max_steps = envs.MAX_EPISODE_STEPS[env_id]
+    done_steps = 0
     try:
         obs, _ = venv.reset(seed=seeds, options=reset_options or None)
+        dn = BatchDelayNoise(
+            seeds, venv.single_action_space.shape[0], action_delay, observation_noise
+        )
+        obs = dn.observe(obs)
         policy = policy_factory(venv)
         done = np.zeros(n, dtype=bool)
         ret = np.zeros(n)
@@ -126,8 +145,12 @@ def rollout(
             else {k: [] for k in ("t", "p", "alpha", "u2", "u2_eq", "l_in", "l_eq", "u_ref")}
         )
         while not done.all():
-            act = np.asarray(policy(obs), dtype=np.float64).reshape(n, -1)
+            act = dn.act(np.asarray(policy(obs), dtype=np.float64).reshape(n, -1))
             obs, rew, term, trunc, info = venv.step(act)
+            obs = dn.observe(obs)
+            if progress is not None:
+                progress.update(n)
+                done_steps += 1
             live = ~done
             ret[live] += rew[live]
             steps[live] += 1
@@ -144,6 +167,8 @@ def rollout(
                 done |= new
     finally:
         venv.close()
+        if progress is not None and done_steps < max_steps:
+            progress.update(n * (max_steps - done_steps))
     names = []
     for o, to in zip(outcome, timeout):
         names.append("timeout" if to else K.OUTCOME_NAMES[int(o)])
@@ -277,14 +302,21 @@ class RampSweep:
         }
 
 
-def _ramp_rows(env_id, env_kwargs, reset_options, rates, seeds, action_dim, task):
+def _ramp_rows(env_id, env_kwargs, reset_options, rates, seeds, action_dim, task, progress=None):
     """Every (rate, seed) pair in one batch: stats per rate."""
     rates = [float(r) for r in rates]
     all_seeds = [s for _ in rates for s in seeds]
     acts = np.zeros((len(all_seeds), action_dim))
     for j, r in enumerate(rates):
         acts[j * len(seeds) : (j + 1) * len(seeds), 0] = r  # load rate; tilt rate 0
-    batch = rollout(env_id, env_kwargs, reset_options, lambda venv: ConstantRows(acts), all_seeds)
+    batch = rollout(
+        env_id,
+        env_kwargs,
+        reset_options,
+        lambda venv: ConstantRows(acts),
+        all_seeds,
+        progress=progress,
+    )
     out = []
     n = len(seeds)
     for j, r in enumerate(rates):
@@ -311,6 +343,7 @@ def ramp_sweep(
     rates=None,
     refine: int = 6,
     max_rows: int = 4000,
+    progress=None,
 ):
     """Sweep constant load rates on the episodes ``seeds``; returns ``(RampSweep, stats)``
     with the per-rate :class:`PolicyStats` (sorted by rate).
@@ -340,7 +373,14 @@ def ramp_sweep(
     stats = []
     for i in range(0, len(rates), per):
         stats += _ramp_rows(
-            env_id, env_kwargs, reset_options, rates[i : i + per], seeds, cfg.action_dim, task
+            env_id,
+            env_kwargs,
+            reset_options,
+            rates[i : i + per],
+            seeds,
+            cfg.action_dim,
+            task,
+            progress,
         )
     if refine and task == "restabilize" and len(rates) > 1:
         ok = [s for s in stats if s.success_rate >= RAMP_SUCCESS_MIN]
@@ -355,7 +395,14 @@ def ramp_sweep(
         extra = sorted(extra - set(rates))
         for i in range(0, len(extra), per):
             stats += _ramp_rows(
-                env_id, env_kwargs, reset_options, extra[i : i + per], seeds, cfg.action_dim, task
+                env_id,
+                env_kwargs,
+                reset_options,
+                extra[i : i + per],
+                seeds,
+                cfg.action_dim,
+                task,
+                progress,
             )
     stats.sort(key=lambda s: s.params["load_rate"])
     best, best_t = -1, math.inf
@@ -412,12 +459,31 @@ def baseline_policies(env_id: str):
     return [("oracle open-loop", "scripted", {}, lambda v: PerRow(v, TrackOpenLoopPolicy))]
 
 
-def evaluate_policies(env_id, env_kwargs, reset_options, policies, seeds) -> list:
-    """:class:`PolicyStats` of each ``(name, kind, params, factory)`` on ``seeds``."""
+def evaluate_policies(
+    env_id,
+    env_kwargs,
+    reset_options,
+    policies,
+    seeds,
+    action_delay=0,
+    observation_noise=0.0,
+    progress=None,
+) -> list:
+    """:class:`PolicyStats` of each ``(name, kind, params, factory)`` on ``seeds`` (with
+    ``action_delay`` steps of latency and ``observation_noise`` [lbar], see :func:`rollout`)."""
     task = _TASKS[env_id]
     out = []
     for name, kind, params, factory in policies:
-        batch = rollout(env_id, env_kwargs, reset_options, factory, seeds)
+        batch = rollout(
+            env_id,
+            env_kwargs,
+            reset_options,
+            factory,
+            seeds,
+            action_delay=action_delay,
+            observation_noise=observation_noise,
+            progress=progress,
+        )
         out.append(stats_of(batch, name, kind, task, params))
     return out
 
@@ -535,6 +601,8 @@ class EvaluationReport:
     success: bool = True
     status: int = 0
     message: str = "evaluated"
+    robustness: tuple = ()
+    baselines_kept_from: str = ""
 
     def to_dict(self, per_episode: bool = False) -> dict:
         return {
@@ -551,6 +619,8 @@ class EvaluationReport:
             "sweep": None if self.sweep is None else self.sweep.to_dict(),
             "speedup": self.speedup,
             "error_ratio": self.error_ratio,
+            "robustness": [dict(r) for r in self.robustness],
+            "baselines_kept_from": self.baselines_kept_from,
             "wall_s": self.wall_s,
             "success": self.success,
             "status": self.status,
@@ -601,6 +671,22 @@ class EvaluationReport:
                     else ""
                 )
             )
+        if self.baselines_kept_from:
+            lines.append(f"  baselines kept from {self.baselines_kept_from} (same episodes)")
+        if self.robustness:
+            what = "time [T0]" if task != "track" else "track err"
+            lines.append(
+                f"  agent by condition: {'model':<11} {'delay':>5} {'noise':>6} "
+                f"{'success':>8} {what:>10}  failures"
+            )
+            for r in self.robustness:
+                val = r["mean_restabilize_time"] if task != "track" else r["mean_tracking_error"]
+                fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"
+                lines.append(
+                    f"  {'':<19}{r['model']:<11} {r['action_delay']:>5d} "
+                    f"{r['observation_noise']:>6.3g} {100 * r['success_rate']:7.1f}% "
+                    f"{val:10.4g}  {fails}"
+                )
         if task != "track" and math.isfinite(self.speedup):
             lines.append(f"  agent time {100 * self.speedup:.1f}% shorter than the best ramp")
         if task == "track" and math.isfinite(self.error_ratio):
@@ -624,6 +710,13 @@ def _describe_scene(env_kwargs, options):
     return "; ".join(parts) or "default"
 
 
+#: Conditions of the robustness table: models, action delays [control steps], observation
+#: noise [lbar]. ``"default"`` is the run's own model.
+ROBUSTNESS_MODELS = ("default", "reference")
+ROBUSTNESS_DELAYS = (0, 1)
+ROBUSTNESS_NOISES = (0.0, 0.01)
+
+
 def evaluate_run(
     run_dir,
     episodes: int = 100,
@@ -634,23 +727,110 @@ def evaluate_run(
     which: str = "best",
     write: bool = True,
     numba_threads: int = 1,
+    models=ROBUSTNESS_MODELS,
+    delays=ROBUSTNESS_DELAYS,
+    noises=ROBUSTNESS_NOISES,
+    progress: bool = False,
 ) -> EvaluationReport:
     """Evaluate a run's agent and (``baselines``) the scripted baselines and the ramp sweep
-    on episodes ``seed .. seed + episodes - 1``; ``write``: also write
-    ``evaluation_<scene>.json`` into the run folder. ``numba_threads``: threads of the
-    batched env kernel during the evaluation (restored afterwards)."""
+    on episodes ``seed .. seed + episodes - 1``, and the agent under every condition of
+    ``models`` x ``delays`` x ``noises`` (``"default"``: the run's model; the other names are
+    env models, e.g. ``"reference"``; delays in control steps; noise std in lbar, see
+    :mod:`training.wrappers`) on the same episodes. ``write``: also write
+    ``evaluation_<scene>.json`` into the run folder; without ``baselines``, the baselines of
+    an existing file on the same episodes are kept in it (and an agent-only evaluation on
+    other episodes goes to ``evaluation_<scene>_agent.json``, never over saved baselines).
+    ``progress``: a tqdm bar with an ETA on stderr. ``numba_threads``: threads of the batched
+    env kernel during the evaluation (restored afterwards)."""
     from dynamics.validation import check_int
 
     from .factory import numba_threads as _threads
+    from .wrappers import check_delay, check_noise
 
     episodes = check_int("episodes", episodes, 1, 100_000)
     seed = check_int("seed", seed, 0)
     check_int("numba_threads", numba_threads, 1, 256)
+    models = tuple(models)
+    for m in models:
+        if m != "default" and m not in ("quasistatic", "modal", "reference", "auto"):
+            raise ValueError(
+                f"model {m!r} is not allowed; allowed: 'default', 'quasistatic', 'modal', "
+                "'reference', 'auto'"
+            )
+    delays = tuple(check_delay(d)[0] for d in delays)
+    noises = tuple(check_noise(x) for x in noises)
     with _threads(numba_threads):
-        return _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, write)
+        return _evaluate_run(
+            run_dir,
+            episodes,
+            seed,
+            baselines,
+            ramp_rates,
+            scene,
+            which,
+            write,
+            (models, delays, noises),
+            progress,
+        )
 
 
-def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, write):
+def _plan(env_id, episodes, baselines, ramp_rates, n_conditions):
+    """Row-steps an evaluation will take (for the progress bar's ETA)."""
+    import envs
+
+    steps = envs.MAX_EPISODE_STEPS[env_id]
+    rollouts = 1 + max(n_conditions - 1, 0)
+    rows = rollouts * episodes
+    if baselines:
+        rows += len(baseline_policies(env_id)) * episodes
+        if _TASKS[env_id] != "track":
+            n_rates = DEFAULT_RAMP_RATES if ramp_rates is None else (
+                int(ramp_rates) if isinstance(ramp_rates, int) else len(ramp_rates))
+            rows += (n_rates + (18 if _TASKS[env_id] == "restabilize" else 0)) * episodes
+            rows += episodes if _TASKS[env_id] == "tilt" else 0
+    return rows * steps
+
+
+def _kept_baselines(path: pathlib.Path, seed, episodes, env_kwargs, options):
+    """``(baselines, sweep)`` of a saved evaluation on the same episodes, else None."""
+    import json
+
+    if not path.is_file():
+        return None
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    same = (
+        old.get("seed") == seed
+        and old.get("episodes") == episodes
+        and json.loads(dumps(old.get("env_kwargs"))) == json.loads(dumps(env_kwargs))
+        and json.loads(dumps(old.get("reset_options"))) == json.loads(dumps(options))
+    )
+    if not same or not old.get("baselines"):
+        return None
+    names = {f.name for f in PolicyStats.__dataclass_fields__.values()}
+    base = []
+    for b in old["baselines"]:
+        d = {k: v for k, v in b.items() if k in names}
+        for key in ("outcomes", "restabilize_times", "returns"):
+            d[key] = tuple(d.get(key, ()))
+        base.append(PolicyStats(**d))
+    sw = old.get("sweep")
+    sweep = None
+    if sw:
+        sweep = RampSweep(
+            rates=tuple(sw["rates"]),
+            success_rates=tuple(sw["success_rates"]),
+            mean_times=tuple(math.nan if t is None else t for t in sw["mean_times"]),
+            best=int(sw["best"]),
+            tilt=bool(sw.get("tilt", False)),
+        )
+    return tuple(base), sweep
+
+
+def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, write,
+                  conditions, progress):
     import time
 
     t0 = time.perf_counter()
@@ -659,61 +839,78 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
     task = _TASKS[env_id]
     env_kwargs, options = scene_settings(run.config, scene)
     seeds = [seed + e for e in range(episodes)]
-    agent = evaluate_policies(
-        env_id,
-        env_kwargs,
-        options,
-        [
-            (
-                f"agent ({run.algo}, {run.which})",
-                "agent",
-                {"run": str(run.run_dir)},
-                agent_policy(run.model, run.vecnormalize),
+    models, delays, noises = conditions
+    own_model = env_kwargs.get("model", "modal")
+    combos = []
+    for m in models:
+        model = own_model if m == "default" else m
+        for d in delays:
+            for x in noises:
+                key = (model, d, x)
+                if key not in [c[:3] for c in combos]:
+                    combos.append((model, d, x, m == "default" or model == own_model))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(
+            total=_plan(env_id, episodes, baselines, ramp_rates, len(combos)),
+            unit="rod-step",
+            unit_scale=True,
+            dynamic_ncols=True,
+            desc=f"evaluate {pathlib.Path(run_dir).name}",
+            mininterval=1.0,
+        )
+    try:
+        agent_factory = agent_policy(run.model, run.vecnormalize)
+        agent = evaluate_policies(
+            env_id,
+            env_kwargs,
+            options,
+            [
+                (
+                    f"agent ({run.algo}, {run.which})",
+                    "agent",
+                    {"run": str(run.run_dir)},
+                    agent_factory,
+                )
+            ],
+            seeds,
+            progress=bar,
+        )[0]
+        robustness = []
+        for model, d, x, own in combos:
+            if own and d == 0 and x == 0.0:
+                st = agent
+            else:
+                kw = dict(env_kwargs, model=model)
+                st = evaluate_policies(
+                    env_id,
+                    kw,
+                    options,
+                    [(agent.name, "agent", agent.params, agent_factory)],
+                    seeds,
+                    action_delay=d,
+                    observation_noise=x,
+                    progress=bar,
+                )[0]
+            robustness.append(
+                {"model": model, "action_delay": d, "observation_noise": x, **st.to_dict()}
             )
-        ],
-        seeds,
-    )[0]
-    base = []
-    sweep = None
-    if baselines:
-        base = evaluate_policies(env_id, env_kwargs, options, baseline_policies(env_id), seeds)
-        if task != "track":
-            sweep, sweep_stats = ramp_sweep(env_id, env_kwargs, options, seeds, rates=ramp_rates)
-            if sweep.best >= 0:
-                b = sweep_stats[sweep.best]
-                base.insert(
-                    0,
-                    PolicyStats(
-                        **{**asdict(b), "name": f"best constant ramp {b.params['load_rate']:.4g}"}
-                    ),
-                )
-            if task == "tilt":
-                best_tilt = max(sweep_stats, key=lambda s: s.success_rate)
-                base.append(
-                    PolicyStats(
-                        **{
-                            **asdict(best_tilt),
-                            "name": "best constant tilt "
-                            f"(load {best_tilt.params['load_rate']:.3g})",
-                        }
-                    )
-                )
-                if not env_kwargs.get("control_load", True):  # the agent's env: tilt only
-                    dim = _env_config(env_id, env_kwargs).action_dim
-                    base += evaluate_policies(
-                        env_id,
-                        env_kwargs,
-                        options,
-                        [
-                            (
-                                "constant tilt (automatic load ramp)",
-                                "ramp",
-                                {"tilt_rate": 0.0},
-                                lambda v: ConstantRows(np.zeros((v.num_envs, dim))),
-                            )
-                        ],
-                        seeds,
-                    )
+        base, sweep = _baselines(env_id, env_kwargs, options, seeds, task, ramp_rates, bar,
+                                 baselines)
+    finally:
+        if bar is not None:
+            bar.close()
+    kept_from = ""
+    path = pathlib.Path(run_dir) / f"evaluation_{scene}.json"
+    if not baselines and write:
+        kept = _kept_baselines(path, seed, episodes, env_kwargs, options)
+        if kept is not None:
+            base, sweep = kept
+            kept_from = path.name
+        elif path.is_file():
+            path = pathlib.Path(run_dir) / f"evaluation_{scene}_agent.json"
     speedup = math.nan
     ratio = math.nan
     if sweep is not None and sweep.best >= 0 and math.isfinite(agent.mean_restabilize_time):
@@ -735,9 +932,62 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
         speedup=speedup,
         error_ratio=ratio,
         wall_s=time.perf_counter() - t0,
+        robustness=tuple(robustness),
+        baselines_kept_from=kept_from,
     )
     if write:
-        path = pathlib.Path(run_dir) / f"evaluation_{scene}.json"
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(dumps(report.to_dict(per_episode=True), indent=1))
     return report
+
+
+def _baselines(env_id, env_kwargs, options, seeds, task, ramp_rates, bar, enabled):
+    """The scripted baselines and the ramp sweep (``([], None)`` when not ``enabled``)."""
+    base = []
+    sweep = None
+    if not enabled:
+        return base, sweep
+    base = evaluate_policies(
+        env_id, env_kwargs, options, baseline_policies(env_id), seeds, progress=bar
+    )
+    if task != "track":
+        sweep, sweep_stats = ramp_sweep(
+            env_id, env_kwargs, options, seeds, rates=ramp_rates, progress=bar
+        )
+        if sweep.best >= 0:
+            b = sweep_stats[sweep.best]
+            base.insert(
+                0,
+                PolicyStats(
+                    **{**asdict(b), "name": f"best constant ramp {b.params['load_rate']:.4g}"}
+                ),
+            )
+        if task == "tilt":
+            best_tilt = max(sweep_stats, key=lambda s: s.success_rate)
+            base.append(
+                PolicyStats(
+                    **{
+                        **asdict(best_tilt),
+                        "name": "best constant tilt "
+                        f"(load {best_tilt.params['load_rate']:.3g})",
+                    }
+                )
+            )
+            if not env_kwargs.get("control_load", True):  # the agent's env: tilt only
+                dim = _env_config(env_id, env_kwargs).action_dim
+                base += evaluate_policies(
+                    env_id,
+                    env_kwargs,
+                    options,
+                    [
+                        (
+                            "constant tilt (automatic load ramp)",
+                            "ramp",
+                            {"tilt_rate": 0.0},
+                            lambda v: ConstantRows(np.zeros((v.num_envs, dim))),
+                        )
+                    ],
+                    seeds,
+                    progress=bar,
+                )
+    return base, sweep

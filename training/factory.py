@@ -21,12 +21,17 @@ import random
 
 import numpy as np
 
+from .wrappers import ResetOptions
+
 __all__ = [
     "ResetOptions",
     "env_slug",
     "make_env",
     "make_vec_env",
     "normalize_kwargs",
+    "require_training_deps",
+    "TRAIN_EXTRA_HINT",
+    "deterministic_torch",
     "numba_threads",
     "run_name",
     "seed_everything",
@@ -88,6 +93,43 @@ def numba_threads(n: int = 1):
         numba.set_num_threads(old)
 
 
+#: The hint printed when the training dependencies are missing.
+TRAIN_EXTRA_HINT = 'pip install -e ".[train]"'
+
+
+def require_training_deps(what: str = "training") -> None:
+    """A ``ValueError`` with a one-line hint naming the extra (the command line prints it as
+    one line, exit status 2) when torch or stable-baselines3 is not installed."""
+    import importlib.util
+
+    missing = [m for m in ("torch", "stable_baselines3") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ValueError(
+            f"{what} needs {' and '.join(missing)}, which is not installed; install the "
+            f"training extra: {TRAIN_EXTRA_HINT}"
+        )
+
+
+@contextlib.contextmanager
+def deterministic_torch(threads: int = 1):
+    """Run torch on ``threads`` intra-op threads with deterministic algorithms only
+    (``torch.use_deterministic_algorithms``), restoring both afterwards. With the seeds of
+    :func:`seed_everything` and SB3's ``seed``, one seed then gives the same policy, bit for
+    bit, on the same machine and library versions (tested). A different thread count or
+    machine may change the floating-point reduction order, hence the weights."""
+    import torch
+
+    old_threads = torch.get_num_threads()
+    old_det = torch.are_deterministic_algorithms_enabled()
+    try:
+        torch.set_num_threads(int(threads))
+        torch.use_deterministic_algorithms(True)
+        yield
+    finally:
+        torch.use_deterministic_algorithms(old_det)
+        torch.set_num_threads(old_threads)
+
+
 def seed_everything(seed: int) -> None:
     """Seed Python's, numpy's and torch's global generators (SB3's ``set_random_seed``)."""
     random.seed(seed)
@@ -105,26 +147,6 @@ def _gym():
     import envs  # noqa: F401  (registration)
 
     return gymnasium
-
-
-class ResetOptions:
-    """A Gymnasium wrapper that resets with fixed ``options`` when the caller gives none
-    (the per-episode scene ranges of a config, e.g. ``{"damping": [0.04, 0.06]}``)."""
-
-    def __new__(cls, env, options: dict | None):
-        gymnasium = _gym()
-
-        class _ResetOptions(gymnasium.Wrapper):
-            def __init__(self, env, options):
-                super().__init__(env)
-                self.options = dict(options or {})
-
-            def reset(self, *, seed=None, options=None):
-                return self.env.reset(
-                    seed=seed, options=self.options if options is None else options
-                )
-
-        return _ResetOptions(env, options)
 
 
 def make_env(
@@ -200,10 +222,15 @@ def make_vec_env(
     batched: bool = True,
     normalize: dict | None = None,
     training: bool = True,
+    action_delay=0,
+    observation_noise=0.0,
 ):
     """The SB3 ``VecEnv`` of a run: native batched (``batched``) or ``DummyVecEnv``, then
     ``VecMonitor``, then ``VecNormalize(**normalize)`` when ``normalize`` is a dict
-    (``training=False`` freezes its statistics and returns raw rewards).
+    (``training=False`` freezes its statistics and returns raw rewards). ``action_delay``
+    (control steps, an int or ``(lo, hi)`` per episode) and ``observation_noise`` (std in
+    lbar) wrap the env in :func:`training.wrappers.sb3_delay_noise` (sub-env ``i`` seeded
+    ``seed + i``).
 
     Env arguments are checked by the env (``ValueError`` naming the argument); an argument
     the env does not take is a ``ValueError`` too.
@@ -228,6 +255,10 @@ def make_vec_env(
         raise ValueError(
             f"env_kwargs {sorted(env_kwargs or {})} are not all arguments of {env_id}: {exc}"
         ) from None
+    from .wrappers import BatchDelayNoise, sb3_delay_noise
+
+    if BatchDelayNoise([0], 1, action_delay, observation_noise).active:
+        venv = sb3_delay_noise(venv, seed, action_delay, observation_noise)
     venv = VecMonitor(venv)
     if normalize is not None:
         venv = VecNormalize(

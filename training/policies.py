@@ -29,11 +29,14 @@ import numpy as np
 __all__ = [
     "SHIPPED_DIR",
     "NumpyPolicy",
+    "PolicyMismatchError",
     "export_policy",
     "load_shipped_policy",
+    "env_ranges",
     "policy_fits_env",
     "shipped_policy_path",
     "shipped_scene",
+    "trained_ranges",
 ]
 
 SHIPPED_DIR = pathlib.Path(__file__).parent / "policies"
@@ -217,12 +220,93 @@ def shipped_policy_path(env_id: str) -> pathlib.Path:
     return SHIPPED_DIR / f"{env_slug(env_id)}.npz"
 
 
-def policy_fits_env(policy: NumpyPolicy, env) -> tuple[bool, str]:
-    """``(fits, reason)``: whether ``env`` is a scene the policy was trained for: the same
-    task, a dynamic model if it was trained on one (``modal`` or ``reference``; a policy
-    trained on the modal model is not valid on the quasistatic one, whose speed limit it
-    does not know), the same ``q``, ``lhat``, ``dt`` and action scales, and the env's tilt
-    inside the trained tilt range."""
+def _span(value, default) -> tuple[float, float]:
+    """``(lo, hi)`` of a scalar or a pair (``default`` when None)."""
+    value = default if value is None else value
+    if np.ndim(value) == 0:
+        return float(value), float(value)
+    return float(value[0]), float(value[1])
+
+
+def _reset_options_of(env) -> dict:
+    """The reset options an env resets with by default (those of a
+    :class:`training.wrappers.ResetOptions` in its wrapper chain), else ``{}``."""
+    e = env
+    while e is not None:
+        opts = getattr(e, "options", None)
+        if isinstance(opts, dict):
+            return dict(opts)
+        e = getattr(e, "env", None)
+    return {}
+
+
+def trained_ranges(meta: dict, task: str, alpha_max: float) -> dict:
+    """The scene ranges a policy was trained on, from its export's ``meta``: ``{name: (lo,
+    hi)}`` for ``alpha`` (the per-episode tilt, rad), ``tilt`` (Tilt: the range the agent
+    may steer in, rad), ``damping``, ``reference_period`` [T0], ``reference_amplitude``, and
+    the fixed ``q``, ``lhat``, ``dt``, ``max_load_rate`` (lo = hi). Defaults are the env's
+    (``alpha``: 20 deg, or 0.75 alpha_max(q) where alpha_max(q) < 20 deg; Tilt: alpha_max(q)
+    + 3 deg, tilt range (alpha - 10 deg, alpha))."""
+    cfg = meta.get("config") or {}
+    kw = dict(cfg.get("env_kwargs") or {})
+    opts = dict(cfg.get("reset_options") or {})
+    if task == "tilt":
+        default_alpha = alpha_max + math.radians(3.0)
+    else:
+        default_alpha = math.radians(20.0) if alpha_max > math.radians(20.0) else 0.75 * alpha_max
+    alpha = float(kw.get("alpha", default_alpha))
+    out = {key: _span(kw.get(key), d) for key, d in
+           (("q", 0.3), ("lhat", 0.5), ("dt", 0.05), ("max_load_rate", 1.0))}
+    out["alpha"] = _span(opts.get("alpha", kw.get("alpha_range")), alpha)
+    out["damping"] = _span(opts.get("damping"), kw.get("damping", 0.05))
+    out["reference_period"] = _span(
+        opts.get("reference_period", kw.get("reference_period")), 20.0
+    )
+    out["reference_amplitude"] = _span(
+        opts.get("reference_amplitude", kw.get("reference_amplitude")), 0.6
+    )
+    if task == "tilt":
+        from dynamics.quasistatic import ALPHA_MIN
+
+        lo, hi = _span(kw.get("tilt_range"), None) if kw.get("tilt_range") is not None else (
+            alpha - math.radians(10.0), alpha)
+        out["tilt"] = (max(lo, ALPHA_MIN), max(hi, out["alpha"][1]))
+    return out
+
+
+def env_ranges(env, options: dict | None = None) -> dict:
+    """The same ranges (:func:`trained_ranges`) of an env: its config, with the reset
+    ``options`` it resets with (``options``, else those of a ``ResetOptions`` wrapper)."""
+    cfg = env.unwrapped.config
+    opts = _reset_options_of(env) if options is None else dict(options)
+    out = {key: (float(getattr(cfg, key)),) * 2 for key in ("q", "lhat", "dt", "max_load_rate")}
+    out["alpha"] = _span(opts.get("alpha"), tuple(cfg.alpha_range))
+    out["damping"] = _span(opts.get("damping"), cfg.damping)
+    out["reference_period"] = _span(opts.get("reference_period"), tuple(cfg.reference_period))
+    out["reference_amplitude"] = _span(
+        opts.get("reference_amplitude"), tuple(cfg.reference_amplitude)
+    )
+    if cfg.task == "tilt":
+        out["tilt"] = (float(cfg.tilt_lo), float(cfg.tilt_hi))
+    return out
+
+
+_RANGE_UNITS = {"alpha": "rad", "tilt": "rad", "reference_period": "T0", "lhat": "lbar",
+                "dt": "T0", "max_load_rate": "1/T0"}
+_RANGE_NAMES = {"alpha": "tilt", "tilt": "tilt range", "damping": "damping",
+                "reference_period": "reference period", "reference_amplitude":
+                "reference amplitude"}
+
+
+def policy_fits_env(policy: NumpyPolicy, env, options: dict | None = None) -> tuple[bool, str]:
+    """``(fits, reason)``: whether ``env`` (reset with ``options``, else with the options of
+    its ``ResetOptions`` wrapper) is a scene the policy was trained for: the same task, a
+    dynamic model if it was trained on one (``modal`` or ``reference``; a policy trained on
+    the modal model is not valid on the quasistatic one, whose speed limit it does not know),
+    the same ``q``, ``lhat``, ``dt``, ``max_load_rate`` and number of actions, and every
+    range the env draws from (tilt, Tilt's steering range, damping, Track's reference period
+    and amplitude; :func:`env_ranges`) inside the trained one (:func:`trained_ranges`). The
+    reason names the first quantity outside, with both ranges."""
     cfg = env.unwrapped.config
     meta = policy.meta
     kw = dict((meta.get("config") or {}).get("env_kwargs") or {})
@@ -236,31 +320,31 @@ def policy_fits_env(policy: NumpyPolicy, env) -> tuple[bool, str]:
             f"trained on the {kw.get('model', 'modal')} model, the env uses the "
             f"{cfg.model_kind} model"
         )
-    defaults = {"q": 0.3, "lhat": 0.5, "dt": 0.05, "max_load_rate": 1.0}
-    for key, default in defaults.items():
-        want = float(kw.get(key, default))
-        if abs(getattr(cfg, key) - want) > 1e-12 * max(1.0, abs(want)):
-            return False, f"trained at {key} = {want:g}, the env has {getattr(cfg, key):g}"
     if cfg.action_dim != policy.act_dim:
         return False, (
             f"the policy gives {policy.act_dim} actions, the env takes "
             f"{cfg.action_dim} (control_load = {cfg.control_load})"
         )
-    lo, hi = kw.get("alpha_range") or (kw.get("alpha", cfg.alpha),) * 2
-    if not (float(lo) - 1e-9 <= cfg.alpha <= float(hi) + 1e-9):
-        return False, (
-            f"trained for tilts in [{float(lo):.6g}, {float(hi):.6g}] rad, the env "
-            f"has {cfg.alpha:.6g} rad"
-        )
+    trained = trained_ranges(meta, cfg.task, cfg.alpha_max)
+    have = env_ranges(env, options)
+    keys = ["q", "lhat", "dt", "max_load_rate", "alpha", "tilt", "damping"]
     if cfg.task == "track":
-        per = kw.get("reference_period", 20.0)
-        plo, phi = (per, per) if np.ndim(per) == 0 else (float(per[0]), float(per[1]))
-        elo, ehi = cfg.reference_period
-        if not (plo - 1e-9 <= elo and ehi <= phi + 1e-9):
-            return False, (
-                f"trained for reference periods in [{plo:g}, {phi:g}] T0, the env "
-                f"has [{elo:g}, {ehi:g}] T0"
-            )
+        keys += ["reference_period", "reference_amplitude"]
+    for key in keys:
+        if key not in trained:
+            continue
+        (tlo, thi), (elo, ehi) = trained[key], have[key]
+        tol = 1e-9 * max(1.0, abs(thi))
+        if elo >= tlo - tol and ehi <= thi + tol:
+            continue
+        unit = " " + _RANGE_UNITS[key] if key in _RANGE_UNITS else ""
+        name = _RANGE_NAMES.get(key, key)
+        if tlo == thi and elo == ehi:
+            return False, f"trained at {name} = {tlo:.6g}{unit}, the env has {elo:.6g}{unit}"
+        return False, (
+            f"{name} outside the trained range: trained [{tlo:.6g}, {thi:.6g}]{unit}, "
+            f"the env draws [{elo:.6g}, {ehi:.6g}]{unit}"
+        )
     return True, "fits"
 
 
@@ -288,14 +372,34 @@ def shipped_scene(env_id: str) -> dict | None:
     return kw
 
 
-def load_shipped_policy(env_id: str, env=None):
+class PolicyMismatchError(ValueError):
+    """A policy was asked for a scene outside its trained ranges; ``reason`` says which."""
+
+    def __init__(self, env_id: str, reason: str):
+        super().__init__(f"the shipped {env_id} policy does not fit this env: {reason}")
+        self.reason = reason
+
+
+def load_shipped_policy(env_id: str, env=None, strict: bool = False, options: dict | None = None):
     """The shipped trained policy of ``env_id`` as a callable ``obs -> action`` (a
-    :class:`NumpyPolicy`; no torch needed), or None when the project ships none, or, with
-    ``env`` given, when ``env`` is not a scene it was trained for (:func:`policy_fits_env`)."""
+    :class:`NumpyPolicy`; no torch needed), or None when the project ships none. With ``env``
+    given (and its reset ``options``), a policy for a scene outside its trained ranges
+    (:func:`policy_fits_env`) is refused: ``strict`` raises :class:`PolicyMismatchError`
+    (a ``ValueError``) with the reason; otherwise a ``UserWarning`` gives the reason and None
+    is returned (so that a caller can fall back to a scripted policy)."""
     path = shipped_policy_path(env_id)
     if not path.is_file():
         return None
     policy = NumpyPolicy(path)
-    if env is not None and not policy_fits_env(policy, env)[0]:
-        return None
+    if env is not None:
+        fits, reason = policy_fits_env(policy, env, options)
+        if not fits:
+            if strict:
+                raise PolicyMismatchError(env_id, reason)
+            import warnings
+
+            warnings.warn(
+                f"the shipped {env_id} policy is not used: {reason}", UserWarning, stacklevel=2
+            )
+            return None
     return policy

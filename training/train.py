@@ -258,19 +258,13 @@ def train(args: TrainArgs) -> TrainResult:
     is the time of ``model.learn`` (validation included, setup and export excluded)."""
     from dynamics.validation import check_int
 
-    from .factory import numba_threads
+    from .factory import deterministic_torch, numba_threads, require_training_deps
 
+    require_training_deps("rodsleeve train")
     check_int("numba_threads", args.numba_threads, 1, 256)
     check_int("torch_threads", args.torch_threads, 1, 256)
-    import torch
-
-    old_threads = torch.get_num_threads()
-    try:
-        torch.set_num_threads(args.torch_threads)
-        with numba_threads(args.numba_threads):
-            return _train(args)
-    finally:
-        torch.set_num_threads(old_threads)
+    with deterministic_torch(args.torch_threads), numba_threads(args.numba_threads):
+        return _train(args)
 
 
 def _train(args: TrainArgs) -> TrainResult:
@@ -287,6 +281,9 @@ def _train(args: TrainArgs) -> TrainResult:
     algo_kwargs = {k: v for k, v in cfg.items() if k not in SPECIAL_KEYS}
     if cfg.get("learning_rate_schedule", "constant") == "linear":
         algo_kwargs["learning_rate"] = _linear(float(algo_kwargs.get("learning_rate", 3e-4)))
+    for key in ("learning_rate", "clip_range"):  # zoo's "lin_<value>"
+        if isinstance(algo_kwargs.get(key), str):
+            algo_kwargs[key] = _linear(float(algo_kwargs[key][4:]))
     gamma = float(algo_kwargs.get("gamma", 0.99))
     norm = normalize_kwargs(cfg, gamma)
     run_dir = _unique_dir(
@@ -313,6 +310,8 @@ def _train(args: TrainArgs) -> TrainResult:
         cfg.get("reset_options"),
         batched=cfg.get("batched", True),
         normalize=norm,
+        action_delay=cfg.get("action_delay", 0),
+        observation_noise=cfg.get("observation_noise", 0.0),
     )
     run_dir.mkdir(parents=True)
     with open(run_dir / "config.yaml", "w", encoding="utf-8") as fh:

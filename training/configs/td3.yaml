@@ -1,12 +1,12 @@
-# TD3 hyperparameters, keyed by env id (rl-zoo3 layout; see ppo.yaml for the rules).
-default:
+# TD3 hyperparameters in the rl-zoo3 layout, keyed by env id (see ppo.yaml for the rules).
+default: &default
   n_timesteps: !!float 5e5
   n_envs: 4
   policy: MlpPolicy
-  batched: true
   normalize: {norm_obs: true, norm_reward: false}
-  policy_kwargs: {net_arch: [64, 64], activation_fn: relu}
-  action_noise: {kind: normal, sigma: 0.1}
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.ReLU)"
+  noise_type: normal
+  noise_std: 0.1
   learning_rate: !!float 1e-3
   buffer_size: 300000
   learning_starts: 5000
@@ -18,15 +18,21 @@ default:
   policy_delay: 2
   target_policy_noise: 0.2
   target_noise_clip: 0.5
-  eval_freq: 50000
-  eval_episodes: 32
-  eval_seed: 20000
-  checkpoint_freq: 100000
 
 RodSleeve/Restabilize-v0:
+  <<: *default
   env_kwargs:
     # the scene distribution and reward weights of ppo.yaml (docs/training.md)
     alpha_range: [0.33161255787892263, 0.3665191429188092]
     reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
-  reset_options:
-    damping: [0.04, 0.06]
+  env_wrapper:
+    - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
+
+# project-only settings of `rodsleeve train` (keys in training/config.py:SPECIAL_KEYS)
+rodsleeve:
+  default:
+    batched: true
+    eval_freq: 50000
+    eval_episodes: 32
+    eval_seed: 20000
+    checkpoint_freq: 100000
