@@ -179,3 +179,9 @@ BENCH_SUBSTEP_FACTOR_TWO_HALVINGS = 8.0
 #: without substeps (h = dt), dt 0.05 -> 0.025 on fast_ramp and ejecting (measured 8.4x and
 #: 7.9x).
 BENCH_DT_FACTOR_LAST_HALVING = 4.0
+
+# ---------------------------------------------------------------- training: sweeps (issue 13)
+#: The 95% percentile-bootstrap interval of the mean of 400 normal scores against the normal
+#: approximation 1.96 s / sqrt(n): half widths agree to this relative tolerance (bootstrap
+#: noise at 4000 replications is about 2%; a missing sqrt(n) or a 68% interval is off by 40%+).
+SWEEP_CI_NORMAL_REL = 0.06

@@ -54,6 +54,9 @@ class TrainArgs:
     machine: thread contention costs more than the parallel kernel gains)."""
     progress: bool = True
     """Show a tqdm progress bar on stderr."""
+    overrides: dict | None = None
+    """Config entries applied over the resolved config (e.g. the hyperparameters of a
+    ``rodsleeve sweep`` grid point: ``{"learning_rate": 1e-4}``), checked like the file's."""
     export: bool = True
     """Export the best model to ``policy.npz`` (the numpy policy of :mod:`training.policies`)."""
 

@@ -71,13 +71,13 @@ def resolve_run_config(args: TrainArgs) -> dict:
     from .config import check_algo, resolve_config
 
     check_algo(args.algo)
-    overrides = {}
+    overrides = dict(args.overrides or {})
     if args.timesteps is not None:
         overrides["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
         overrides["n_envs"] = args.n_envs
     if args.model is not None:
-        overrides["env_kwargs"] = {"model": args.model}
+        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "model": args.model}
     for key in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         val = getattr(args, key)
         if val is not None:

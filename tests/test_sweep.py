@@ -1,0 +1,153 @@
+"""Multi-seed sweeps (issue 13): the aggregate estimators against known cases and rliable, and
+a 2-trial sweep on a local Ray whose per-seed rows equal the serial backend's."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from tolerances import SWEEP_CI_NORMAL_REL
+
+from training.stats import aggregate, iqm, performance_profile, stratified_bootstrap_ci
+
+_CONFIG = """\
+RodSleeve/Restabilize-v0:
+  n_timesteps: 2048
+  n_envs: 8
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs: "dict(net_arch=[32, 32], activation_fn=nn.Tanh)"
+  n_steps: 128
+  batch_size: 256
+  n_epochs: 2
+  env_kwargs:
+    alpha_range: [0.33161255787892263, 0.3665191429188092]
+    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
+  env_wrapper:
+    - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
+rodsleeve:
+  default: {eval_freq: 100000, eval_episodes: 2, checkpoint_freq: 100000}
+"""
+
+
+# ------------------------------------------------------------------ estimators
+def test_iqm_of_a_known_sample():
+    # 1..8: the middle half is 3, 4, 5, 6
+    assert iqm(np.arange(1.0, 9.0)) == pytest.approx(4.5, abs=1e-12)
+    # an outlier does not move the IQM, it moves the mean
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 1000.0])
+    assert iqm(x) == pytest.approx(4.5, abs=1e-12)
+    assert aggregate(x, use_rliable=False)["mean"] == pytest.approx(128.5)
+
+
+def test_bootstrap_interval_of_the_mean_matches_the_normal_approximation():
+    # for n = 400 normal scores the 95% percentile interval of the mean is mean +- 1.96 s/sqrt(n)
+    rng = np.random.default_rng(3)
+    x = rng.normal(2.0, 0.5, size=(400, 1))
+    lo, hi = stratified_bootstrap_ci(x, np.mean, reps=4000, seed=1)
+    half = 1.96 * x.std(ddof=1) / np.sqrt(len(x))
+    assert (hi - lo) / 2 == pytest.approx(half, rel=SWEEP_CI_NORMAL_REL)
+    assert lo < x.mean() < hi
+    # a constant score has a zero-width interval
+    a = aggregate(np.full(6, 0.97), use_rliable=False)
+    assert a["mean_ci"] == [pytest.approx(0.97)] * 2 and a["iqm_ci"] == [pytest.approx(0.97)] * 2
+
+
+def test_stratified_bootstrap_resamples_within_each_task():
+    # two tasks with constant but different scores: every resample keeps each task's value,
+    # so the interval of the mean over both is a single point (an unstratified bootstrap of
+    # the pooled scores would not be)
+    x = np.column_stack([np.zeros(5), np.ones(5)])
+    lo, hi = stratified_bootstrap_ci(x, np.mean, reps=500)
+    assert lo == hi == 0.5
+
+
+def test_own_estimators_agree_with_rliable():
+    pytest.importorskip("rliable")
+    from training.stats import _rliable
+
+    if _rliable() is None:
+        pytest.skip("rliable does not import here")
+    rng = np.random.default_rng(0)
+    x = rng.normal(10.0, 2.0, size=(50, 1))
+    a = aggregate(x, reps=4000, use_rliable=True)
+    b = aggregate(x, reps=4000, use_rliable=False)
+    assert a["estimator"] == "rliable" and b["estimator"] == "rodsleeve"
+    assert a["iqm"] == pytest.approx(b["iqm"], rel=1e-12)
+    half = (b["iqm_ci"][1] - b["iqm_ci"][0]) / 2
+    for k in ("mean_ci", "iqm_ci"):
+        for i in range(2):  # two bootstrap runs: agree to a tenth of the half width
+            assert a[k][i] == pytest.approx(b[k][i], abs=0.1 * half)
+
+
+def test_performance_profile_counts_runs_above_each_threshold():
+    x = np.array([0.2, 0.5, 0.9, 1.0])
+    p, lo, hi = performance_profile(x, [0.0, 0.5, 0.95], reps=200)
+    assert p.tolist() == [1.0, 0.5, 0.25]
+    assert (lo <= p).all() and (p <= hi).all()
+    p, _, _ = performance_profile(np.array([3.0, np.nan, 5.0]), [4.0], lower_is_better=True)
+    assert p.tolist() == [pytest.approx(1 / 3)]
+
+
+def test_nan_scores_are_dropped_and_counted():
+    a = aggregate([1.0, np.nan, 3.0], use_rliable=False)
+    assert a["n"] == 2 and a["mean"] == 2.0
+
+
+# ------------------------------------------------------------------ the command
+def _sweep(tmp_path, backend, name):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(_CONFIG)
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    r = subprocess.run(
+        [sys.executable, "-m", "training.cli_experiments", "sweep", "--config", str(cfg),
+         "--seeds", "0-1", "--eval-episodes", "8", "--out", str(tmp_path), "--name", name,
+         "--backend", backend, "--json", "--reps", "500"],
+        check=False, capture_output=True, text=True, timeout=600, env=env,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout)
+
+
+@pytest.mark.slow
+def test_two_trial_sweep_on_local_ray_gathers_results_in_the_folder(tmp_path):
+    pytest.importorskip("ray")
+    res = _sweep(tmp_path, "ray", "on_ray")
+    d = tmp_path / "on_ray"
+    for f in ("sweep.yaml", "trials.csv", "sweep.json", "performance_profile.png"):
+        assert (d / f).is_file(), f
+    assert (d / "ray" / "tune").is_dir()
+    rows = list(csv.DictReader(open(d / "trials.csv")))
+    assert [int(r["seed"]) for r in rows] == [0, 1]
+    for r in rows:  # each trial's run folder is in the sweep folder
+        assert pathlib.Path(r["run_dir"]).parent.resolve() == (d / "runs").resolve()
+        assert (pathlib.Path(r["run_dir"]) / "policy.npz").is_file()
+        assert 0.0 <= float(r["success_rate"]) <= 1.0
+    agg = res["aggregates"]["default"]
+    sr = [float(r["success_rate"]) for r in rows]
+    assert agg["success_rate"]["mean"] == pytest.approx(np.mean(sr))
+    assert agg["n_trials"] == 2
+    # the same trials without Ray give the same per-seed results (training is reproducible)
+    ser = _sweep(tmp_path, "serial", "serial")
+    for a, b in zip(res["rows"], ser["rows"]):
+        for k in ("seed", "success_rate", "mean_time", "timesteps"):
+            assert a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]), k
+
+
+def test_missing_ray_or_bad_seeds_are_one_line_errors(tmp_path, capsys):
+    from training.cli_experiments import main
+
+    rc = main(["sweep", "--seeds", "a-b", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--seeds" in err[0]
+    rc = main(["sweep", "--grid", "learning_rat=1e-4", "--out", str(tmp_path), "--backend",
+               "serial"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "learning_rat" in err[0]
+    assert not any(tmp_path.iterdir())

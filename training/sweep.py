@@ -1,0 +1,390 @@
+"""``rodsleeve sweep``: N training seeds (times an optional hyperparameter grid) on Ray Tune,
+each trial one SB3 run of :func:`training.train.train` followed by an evaluation of its agent
+on fresh episodes; per-seed results and aggregates with confidence intervals in one folder.
+
+A sweep folder (``<out>/<name>``) holds:
+
+==========================  ================================================================
+``sweep.yaml``              the sweep's arguments (:class:`SweepSpec`)
+``runs/<trial>/``           each trial's run folder (as ``rodsleeve train`` writes it)
+``trials.csv``              one row per trial: grid point, seed, success rate, mean time to
+                            restabilize (Track: tracking error), training wall time
+``sweep.json``              the rows and, per grid point, the mean and the interquartile mean
+                            of each metric with 95% stratified-bootstrap intervals
+                            (:mod:`training.stats`)
+``performance_profile.png`` the fraction of seeds above each success rate and below each time
+``ray/``                    Ray Tune's experiment folder (trial logs, ``result.json``)
+==========================  ================================================================
+
+Trials run on a local Ray started by the command (``num_cpus``: the machine's CPU count;
+one CPU per trial unless ``cpus_per_trial``) or, with ``address``, on a running cluster
+(``ray start --head`` on one machine, ``ray start --address=<head>:6379`` on the others; see
+docs/training.md). ``backend="serial"`` runs the trials one after the other in this process,
+without Ray. The evaluation of a trial runs the deterministic agent on episodes ``eval_seed
+..`` (by default :data:`training.evaluate.EVAL_SEED`, disjoint from the validation seeds of
+training) on the run's randomized scenes.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import itertools
+import json
+import math
+import os
+import pathlib
+import time
+from dataclasses import dataclass, field
+
+import yaml
+
+from dynamics.jsonio import dumps
+
+__all__ = ["SweepResult", "SweepSpec", "grid_points", "run_sweep", "run_trial"]
+
+TUNE_EXTRA_HINT = 'pip install -e ".[tune]"'
+_METRICS = ("success_rate", "mean_time", "tracking_error", "train_wall_s")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Arguments of a sweep (defaults: the shipped config decides)."""
+
+    env_id: str = "RodSleeve/Restabilize-v0"
+    algo: str = "ppo"
+    seeds: tuple = (0, 1, 2, 3, 4)
+    """Training seeds; every grid point is trained once per seed."""
+    grid: dict = field(default_factory=dict)
+    """Hyperparameter grid ``{name: [values]}`` (config keys, e.g. ``learning_rate``)."""
+    timesteps: int | None = None
+    n_envs: int | None = None
+    config: str | None = None
+    model: str | None = None
+    eval_episodes: int = 100
+    """Episodes of each trial's final evaluation (fresh seeds)."""
+    eval_seed: int = 10_000
+    out: str = "sweeps"
+    name: str = "{env}__{algo}__{time}"
+    backend: str = "ray"
+    """``ray`` (Ray Tune) or ``serial`` (in this process, no Ray)."""
+    address: str | None = None
+    """Ray cluster address (``auto``, ``<head>:6379``); None: start a local Ray."""
+    num_cpus: int | None = None
+    """CPUs of the local Ray (None: the machine's count)."""
+    cpus_per_trial: float = 1.0
+    train_overrides: dict = field(default_factory=dict)
+    """Config entries applied to every trial (e.g. a short ``eval_freq``)."""
+    reps: int = 2000
+    """Bootstrap replications of the confidence intervals."""
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["seeds"] = list(self.seeds)
+        return d
+
+
+def grid_points(grid: dict) -> list[dict]:
+    """Every combination of the grid's values (``[{}]`` for an empty grid)."""
+    if not grid:
+        return [{}]
+    for key, vals in grid.items():
+        if not isinstance(vals, list | tuple) or not vals:
+            raise ValueError(f"grid {key!r} = {vals!r} is not allowed; allowed: a non-empty list")
+    keys = list(grid)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+
+
+def _point_name(point: dict) -> str:
+    if not point:
+        return "default"
+    return ",".join(f"{k}={v}" for k, v in point.items())
+
+
+def run_trial(config: dict) -> dict:
+    """One trial: train with ``config["seed"]`` and the grid point's overrides, then evaluate
+    the agent on fresh episodes. Returns the trial's row (a plain dict)."""
+    from .args import TrainArgs
+    from .evaluate import _TASKS, agent_policy, evaluate_policies, load_run, scene_settings
+    from .factory import numba_threads
+    from .train import train
+
+    spec = config["spec"]
+    point = config["point"]
+    seed = int(config["seed"])
+    runs = pathlib.Path(config["runs_dir"])
+    runs.mkdir(parents=True, exist_ok=True)
+    overrides = {**(spec.get("train_overrides") or {}), **point}
+    targs = TrainArgs(
+        env_id=spec["env_id"],
+        algo=spec["algo"],
+        timesteps=spec.get("timesteps"),
+        seed=seed,
+        n_envs=spec.get("n_envs"),
+        out=str(runs),
+        config=spec.get("config"),
+        model=spec.get("model"),
+        run_name=f"{config['point_id']:02d}_s{seed}",
+        progress=False,
+        overrides=overrides or None,
+    )
+    res = train(targs)
+    run = load_run(res.run_dir, "best")
+    env_kwargs, options = scene_settings(run.config, "config")
+    seeds = [int(spec["eval_seed"]) + e for e in range(int(spec["eval_episodes"]))]
+    t0 = time.perf_counter()
+    with numba_threads(1):
+        st = evaluate_policies(
+            run.env_id,
+            env_kwargs,
+            options,
+            [("agent", "agent", {}, agent_policy(run.model, run.vecnormalize))],
+            seeds,
+        )[0]
+    task = _TASKS[run.env_id]
+    return {
+        "point": _point_name(point),
+        "point_id": int(config["point_id"]),
+        "seed": seed,
+        "success_rate": st.success_rate,
+        "mean_time": st.mean_restabilize_time if task != "track" else math.nan,
+        "tracking_error": st.mean_tracking_error if task == "track" else math.nan,
+        "train_wall_s": res.wall_s,
+        "eval_wall_s": time.perf_counter() - t0,
+        "timesteps": res.timesteps,
+        "failures": json.dumps(st.failures),
+        "run_dir": res.run_dir,
+    }
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    sweep_dir: str
+    rows: tuple
+    aggregates: dict
+    plot: str
+    wall_s: float
+    backend: str
+    success: bool = True
+    status: int = 0
+    message: str = "swept"
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def summary_lines(self) -> list[str]:
+        lines = [f"sweep {self.sweep_dir}: {len(self.rows)} trials in {self.wall_s:.1f} s "
+                 f"({self.backend})"]
+        for name, agg in self.aggregates.items():
+            lines.append(f"  {name}: {agg['n_trials']} seeds")
+            for metric in _METRICS:
+                a = agg.get(metric)
+                if not a or a["n"] == 0:
+                    continue
+                lines.append(
+                    f"    {metric:<15} mean {a['mean']:.4g} [{a['mean_ci'][0]:.4g}, "
+                    f"{a['mean_ci'][1]:.4g}]  IQM {a['iqm']:.4g} [{a['iqm_ci'][0]:.4g}, "
+                    f"{a['iqm_ci'][1]:.4g}]  (n = {a['n']}, 95% CI)"
+                )
+        lines.append(f"  per-seed rows: {pathlib.Path(self.sweep_dir) / 'trials.csv'}")
+        lines.append(f"  performance profile: {self.plot}")
+        return lines
+
+
+def _check(spec: SweepSpec):
+    from dynamics.validation import check_int
+
+    from .config import check_algo, check_env_id
+
+    check_env_id(spec.env_id)
+    check_algo(spec.algo)
+    if spec.backend not in ("ray", "serial"):
+        raise ValueError(f"backend {spec.backend!r} is not allowed; allowed: 'ray', 'serial'")
+    if not spec.seeds:
+        raise ValueError("seeds is empty; allowed: one or more seeds")
+    for s in spec.seeds:
+        check_int("seed", s, 0, 2**31 - 1)
+    check_int("eval_episodes", spec.eval_episodes, 1, 100_000)
+    check_int("reps", spec.reps, 100, 10**6)
+    if spec.num_cpus is not None:
+        check_int("num_cpus", spec.num_cpus, 1, 100_000)
+    if not (0 < float(spec.cpus_per_trial) <= 1024):
+        raise ValueError(
+            f"cpus_per_trial = {spec.cpus_per_trial!r} is not allowed; allowed: (0, 1024]"
+        )
+
+
+def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -> list[dict]:
+    try:
+        import ray
+        from ray import tune
+    except ImportError:
+        raise ValueError(
+            f"rodsleeve sweep runs on Ray Tune, which is not installed; install the tune extra: "
+            f"{TUNE_EXTRA_HINT} (or run with --backend serial)"
+        ) from None
+    root = str(pathlib.Path(__file__).resolve().parent.parent)
+    env_vars = {
+        "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p),
+        "NUMBA_NUM_THREADS": os.environ.get("NUMBA_NUM_THREADS", "1"),
+        "OMP_NUM_THREADS": "1",
+        "RAY_AIR_NEW_OUTPUT": "0",
+    }
+    started = False
+    if not ray.is_initialized():
+        kw = dict(runtime_env={"env_vars": env_vars}, log_to_driver=False,
+                  include_dashboard=False, configure_logging=False)
+        if spec.address:
+            ray.init(address=spec.address, **kw)
+        else:
+            ray.init(num_cpus=spec.num_cpus or os.cpu_count(), **kw)
+        started = True
+    try:
+        def trainable(config):
+            tune.report(run_trial(configs[config["trial"]]))
+
+        tuner = tune.Tuner(
+            tune.with_resources(trainable, {"cpu": float(spec.cpus_per_trial)}),
+            param_space={"trial": tune.grid_search(list(range(len(configs))))},
+            tune_config=tune.TuneConfig(
+                num_samples=1,
+                trial_dirname_creator=lambda t: f"trial_{t.config['trial']:03d}",
+            ),
+            run_config=tune.RunConfig(
+                name="tune",
+                storage_path=str((sweep_dir / "ray").resolve()),
+                verbose=0,
+                failure_config=tune.FailureConfig(max_failures=0),
+            ),
+        )
+        import contextlib
+        import sys
+
+        with contextlib.redirect_stdout(sys.stderr):  # Tune's tables: keep stdout for --json
+            grid = tuner.fit()
+        if grid.errors:
+            raise ValueError(f"{len(grid.errors)} sweep trial(s) failed; first: {grid.errors[0]}")
+        rows = [dict(r.metrics) for r in grid]
+    finally:
+        if started:
+            ray.shutdown()
+    keep = set(_row_keys())
+    return [{k: v for k, v in r.items() if k in keep} for r in rows]
+
+
+def _row_keys():
+    return ("point", "point_id", "seed", "success_rate", "mean_time", "tracking_error",
+            "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir")
+
+
+def _aggregates(rows, reps):
+    from .stats import aggregate
+
+    out = {}
+    for name in dict.fromkeys(r["point"] for r in rows):
+        sel = [r for r in rows if r["point"] == name]
+        agg = {"n_trials": len(sel), "seeds": [r["seed"] for r in sel]}
+        for metric in _METRICS:
+            vals = [float(r[metric]) for r in sel]
+            agg[metric] = dict(aggregate(vals, reps=reps))
+        out[name] = agg
+    return out
+
+
+def _plot(rows, path, task):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .stats import performance_profile
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    names = list(dict.fromkeys(r["point"] for r in rows))
+    second = "tracking_error" if task == "track" else "mean_time"
+    vals2 = [float(r[second]) for r in rows if math.isfinite(float(r[second]))]
+    hi2 = max(vals2) * 1.1 if vals2 else 1.0
+    for name in names:
+        sel = [r for r in rows if r["point"] == name]
+        for ax, metric, taus, lower in (
+            (axes[0], "success_rate", np.linspace(0, 1, 101), False),
+            (axes[1], second, np.linspace(0, hi2, 101), True),
+        ):
+            x = np.array([float(r[metric]) for r in sel])
+            p, lo, hi = performance_profile(x, taus, lower_is_better=lower)
+            ax.plot(taus, p, label=f"{name} ({len(sel)} seeds)")
+            ax.fill_between(taus, lo, hi, alpha=0.2)
+    axes[0].set_xlabel("success rate $\\tau$")
+    axes[0].set_ylabel("fraction of seeds with success rate > $\\tau$")
+    axes[1].set_xlabel(("tracking error" if task == "track" else "mean time [T0]") + " $\\tau$")
+    axes[1].set_ylabel(f"fraction of seeds with {second} <= $\\tau$")
+    for ax in axes:
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("performance profiles (95% stratified-bootstrap bands)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def run_sweep(spec: SweepSpec) -> SweepResult:
+    """Run the sweep (see the module docstring); raises ``ValueError`` for a bad argument."""
+    from .evaluate import _TASKS
+    from .factory import require_training_deps, run_name
+
+    _check(spec)
+    require_training_deps("rodsleeve sweep")
+    points = grid_points(dict(spec.grid))
+    if spec.backend == "ray":  # fail before writing anything when Ray is missing
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise ValueError(
+                "rodsleeve sweep runs on Ray Tune, which is not installed; install the tune "
+                f"extra: {TUNE_EXTRA_HINT} (or run with --backend serial)"
+            )
+    # check every grid point's config before any trial starts
+    from .args import TrainArgs
+    from .train import resolve_run_config
+
+    for point in points:
+        resolve_run_config(TrainArgs(env_id=spec.env_id, algo=spec.algo,
+                                     timesteps=spec.timesteps, n_envs=spec.n_envs,
+                                     config=spec.config, model=spec.model,
+                                     overrides={**spec.train_overrides, **point} or None))
+    name = run_name(spec.name, env_id=spec.env_id, algo=spec.algo, seed=spec.seeds[0],
+                    timesteps=spec.timesteps or 0, n_envs=spec.n_envs or 0)
+    from .train import _unique_dir
+
+    sweep_dir = _unique_dir(pathlib.Path(spec.out), name)
+    sweep_dir.mkdir(parents=True)
+    with open(sweep_dir / "sweep.yaml", "w", encoding="utf-8") as fh:
+        yaml.safe_dump(json.loads(dumps(spec.to_dict())), fh, sort_keys=False)
+    spec_dict = json.loads(dumps(spec.to_dict()))
+    configs = [
+        {"spec": spec_dict, "point": point, "point_id": i, "seed": int(seed),
+         "runs_dir": str((sweep_dir / "runs").resolve())}
+        for i, point in enumerate(points)
+        for seed in spec.seeds
+    ]
+    t0 = time.perf_counter()
+    if spec.backend == "serial":
+        rows = [run_trial(c) for c in configs]
+    else:
+        rows = _ray_trials(spec, configs, sweep_dir)
+    rows.sort(key=lambda r: (r["point_id"], r["seed"]))
+    wall = time.perf_counter() - t0
+    with open(sweep_dir / "trials.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(_row_keys()))
+        w.writeheader()
+        w.writerows(rows)
+    aggs = _aggregates(rows, spec.reps)
+    plot = sweep_dir / "performance_profile.png"
+    _plot(rows, plot, _TASKS[spec.env_id])
+    result = SweepResult(sweep_dir=str(sweep_dir), rows=tuple(rows), aggregates=aggs,
+                         plot=str(plot), wall_s=wall, backend=spec.backend)
+    with open(sweep_dir / "sweep.json", "w", encoding="utf-8") as fh:
+        fh.write(dumps(result.to_dict(), indent=1))
+    return result
