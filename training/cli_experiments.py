@@ -142,10 +142,16 @@ def add_experiment_parsers(subparsers) -> None:
         "--raw", action="store_true", help="one raw action per control step instead of knots"
     )
     p.add_argument(
-        "--horizon", type=float, default=6.0, help="schedule length [T0] (full load after)"
+        "--horizon", type=float, default=2.5, help="schedule length [T0] (then the --tail action)"
+    )
+    p.add_argument(
+        "--tail",
+        type=float,
+        default=1.0,
+        help="action after the horizon (1: load on to the cap p_max; 0: hold the load)",
     )
     p.add_argument("--population", type=int, default=64)
-    p.add_argument("--iterations", type=int, default=30)
+    p.add_argument("--iterations", type=int, default=40)
     p.add_argument("--elite", type=float, default=0.125, help="elite fraction")
     p.add_argument("--episodes", type=int, default=1, help="scenes per candidate")
     p.add_argument("--seed", type=int, default=0, help="seed of the optimizer")
@@ -208,6 +214,7 @@ def run_optimize(args: argparse.Namespace) -> int:
         env_id=args.env,
         knots=None if args.raw else args.knots,
         horizon=args.horizon,
+        tail_action=args.tail,
         population=args.population,
         iterations=args.iterations,
         elite_fraction=args.elite,

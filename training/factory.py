@@ -100,9 +100,14 @@ TRAIN_EXTRA_HINT = 'pip install -e ".[train]"'
 def require_training_deps(what: str = "training") -> None:
     """A ``ValueError`` with a one-line hint naming the extra (the command line prints it as
     one line, exit status 2) when torch or stable-baselines3 is not installed."""
-    import importlib.util
+    import importlib
 
-    missing = [m for m in ("torch", "stable_baselines3") if importlib.util.find_spec(m) is None]
+    missing = []
+    for mod in ("torch", "stable_baselines3"):
+        try:
+            importlib.import_module(mod)
+        except ImportError:
+            missing.append(mod)
     if missing:
         raise ValueError(
             f"{what} needs {' and '.join(missing)}, which is not installed; install the "

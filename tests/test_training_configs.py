@@ -1,0 +1,151 @@
+"""Configs in the rl-zoo3 layout (issue 13): zoo's own loader reads the shipped files and builds
+the same model as ``rodsleeve train``; the project's own layout keeps working; a missing torch
+is a one-line hint."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+
+import pytest
+
+import envs  # noqa: F401
+from training.config import ALGOS, CONFIG_DIR, parse_policy_kwargs, resolve_config
+
+RESTAB = "RodSleeve/Restabilize-v0"
+
+
+def _entries():
+    import yaml
+
+    out = []
+    for algo in ALGOS:
+        data = yaml.safe_load((CONFIG_DIR / f"{algo}.yaml").read_text())
+        out += [(algo, k) for k in data if k.startswith("RodSleeve/")]
+    return out
+
+
+@pytest.mark.parametrize("algo, env_id", _entries())
+def test_zoo_loads_every_shipped_entry_and_builds_the_same_model(algo, env_id, tmp_path):
+    pytest.importorskip("rl_zoo3")
+    from rl_zoo3.exp_manager import ExperimentManager
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from training.wrappers import ResetOptions
+
+    exp = ExperimentManager(
+        argparse.Namespace(),
+        algo,
+        env_id,
+        str(tmp_path),
+        config=str(CONFIG_DIR / f"{algo}.yaml"),
+        hyperparams={"n_envs": 2},  # zoo builds a DummyVecEnv of single envs
+        eval_freq=-1,
+        seed=0,
+        verbose=0,
+        device="cpu",
+    )
+    model, _ = exp.setup_experiment()
+    ours = resolve_config(algo, env_id)
+    # the algorithm's hyperparameters as zoo built them equal the project's resolution
+    for key in ("gamma", "n_steps", "batch_size", "n_epochs", "gae_lambda", "ent_coef", "tau",
+                "buffer_size", "learning_starts", "policy_delay"):
+        if key in ours:
+            assert getattr(model, key) == ours[key], key
+    assert model.lr_schedule(1.0) == pytest.approx(ours["learning_rate"], rel=1e-12)
+    pk = ours["policy_kwargs"]
+    assert model.policy_kwargs["net_arch"] == pk["net_arch"]
+    assert model.policy_kwargs["activation_fn"].__name__.lower() == pk["activation_fn"]
+    assert exp.n_timesteps == ours["n_timesteps"]
+    assert exp.env_kwargs == ours["env_kwargs"]
+    # the scene ranges reach zoo's envs through the ResetOptions wrapper, normalization too
+    env = model.get_env()
+    assert isinstance(env, VecNormalize) == bool(ours.get("normalize"))
+    single = env.unwrapped.envs[0] if hasattr(env.unwrapped, "envs") else None
+    chain, e = [], single
+    while e is not None:
+        chain.append(e)
+        e = getattr(e, "env", None)
+    rw = [w for w in chain if isinstance(w, ResetOptions)]
+    assert rw and rw[0].options == ours["reset_options"]
+    if "alpha_range" in ours["env_kwargs"]:
+        assert chain[-1].unwrapped.config.alpha_range == tuple(ours["env_kwargs"]["alpha_range"])
+    env.close()
+
+
+def test_project_layout_still_resolves_to_the_same_entry(tmp_path):
+    """The project's own layout (every key in one entry, activation names) gives the same
+    resolved config as the shipped zoo-layout file."""
+    path = tmp_path / "own.yaml"
+    path.write_text(
+        "default:\n  n_timesteps: !!float 1e6\n  n_envs: 32\n  policy: MlpPolicy\n"
+        "  batched: true\n  normalize: {norm_obs: true, norm_reward: true}\n"
+        "  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}\n  n_steps: 256\n"
+        "  batch_size: 1024\n  n_epochs: 10\n  learning_rate: !!float 3e-4\n  gamma: 0.995\n"
+        "  gae_lambda: 0.95\n  clip_range: 0.2\n  ent_coef: 0.005\n  eval_freq: 200000\n"
+        "  eval_episodes: 32\n  eval_seed: 20000\n  checkpoint_freq: 500000\n"
+        "RodSleeve/Restabilize-v0:\n  n_timesteps: !!float 6e6\n  eval_freq: 250000\n"
+        "  env_kwargs:\n    alpha_range: [0.33161255787892263, 0.3665191429188092]\n"
+        "    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}\n"
+        "  reset_options:\n    damping: [0.04, 0.06]\n"
+    )
+    assert resolve_config("ppo", RESTAB, path) == resolve_config("ppo", RESTAB)
+
+
+def test_zoo_keys_translate_and_bad_ones_are_clear_errors(tmp_path):
+    assert parse_policy_kwargs("dict(net_arch=[64, 64], activation_fn=nn.ReLU)") == {
+        "net_arch": [64, 64], "activation_fn": "relu"}
+    assert parse_policy_kwargs("dict(net_arch=dict(pi=[32], vf=[64]), ortho_init=False)") == {
+        "net_arch": {"pi": [32], "vf": [64]}, "ortho_init": False}
+    for bad in ("__import__('os').system('true')", "dict(a=open('x'))", "dict(**x)",
+                "dict(activation_fn=nn.Sigmoid2)"):
+        with pytest.raises(ValueError, match="policy_kwargs"):
+            parse_policy_kwargs(bad)
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "RodSleeve/Restabilize-v0:\n  n_timesteps: 100\n  n_envs: 2\n  learning_rate: lin_1e-3\n"
+        "  env_wrapper:\n    - training.wrappers.ActionDelay: {delay: [0, 1]}\n"
+        "    - training.wrappers.ObservationNoise: {std: 0.01}\n"
+        "rodsleeve:\n  RodSleeve/Restabilize-v0: {eval_freq: 50}\n"
+    )
+    cfg = resolve_config("ppo", RESTAB, path)
+    assert cfg["action_delay"] == [0, 1] and cfg["observation_noise"] == 0.01
+    assert cfg["learning_rate"] == "lin_1e-3" and cfg["eval_freq"] == 50
+    for text, word in (
+        ("  env_wrapper:\n    - gymnasium.wrappers.Nope: {}\n", "env_wrapper"),
+        ("  env_wrapper:\n    - training.wrappers.ActionDelay: {delay: 3.5}\n", "action_delay"),
+        ("  learning_rate: lin_x\n", "learning_rate"),
+        ("  noise_type: pink\n", "noise_type"),
+    ):
+        path.write_text("RodSleeve/Restabilize-v0:\n  n_timesteps: 100\n  n_envs: 2\n" + text)
+        with pytest.raises(ValueError, match=word):
+            resolve_config("ppo", RESTAB, path)
+    path.write_text("rodsleeve:\n  RodSleeve/Nope-v0: {eval_freq: 5}\n")
+    with pytest.raises(ValueError, match="rodsleeve"):
+        resolve_config("ppo", RESTAB, path)
+
+
+def test_missing_torch_is_a_one_line_hint(tmp_path):
+    """`rodsleeve train` in an interpreter where torch cannot be imported."""
+    block = tmp_path / "block"
+    block.mkdir()
+    (block / "sitecustomize.py").write_text(
+        "import sys\n"
+        "class _Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('torch', 'stable_baselines3'):\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "sys.meta_path.insert(0, _Block())\n"
+    )
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(block), root]))
+    r = subprocess.run(
+        [sys.executable, "-m", "rodsleeve_cli", "train", "--out", str(tmp_path / "o")],
+        check=False, capture_output=True, text=True, timeout=300, env=env, cwd=root,
+    )
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert 'pip install -e ".[train]"' in err[0] and "torch" in err[0]
+    assert not (tmp_path / "o").exists()
