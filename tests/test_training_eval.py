@@ -1,0 +1,177 @@
+"""Where an agent stands (issue 13): the robustness table of `rodsleeve evaluate` (models x
+action delay x observation noise) with a progress bar, saved baselines kept, and the trained
+ranges a shipped policy is refused outside."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+
+import envs  # noqa: F401
+from training.policies import (
+    NumpyPolicy,
+    PolicyMismatchError,
+    load_shipped_policy,
+    policy_fits_env,
+    shipped_policy_path,
+    shipped_scene,
+)
+from training.wrappers import ResetOptions
+
+RESTAB, TILT, TRACK = "RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0"
+
+
+# ------------------------------------------------------------------ trained ranges
+def _shipped(env_id):
+    return NumpyPolicy(shipped_policy_path(env_id))
+
+
+@pytest.mark.parametrize("env_id", [RESTAB, TILT, TRACK])
+def test_shipped_policy_fits_its_own_scene(env_id):
+    env = gymnasium.make(env_id, **shipped_scene(env_id))
+    assert policy_fits_env(_shipped(env_id), env) == (True, "fits")
+    # and the trained damping range as reset options
+    assert policy_fits_env(_shipped(env_id), env, {"damping": [0.04, 0.06]})[0]
+
+
+@pytest.mark.parametrize(
+    "env_id, change, options, word",
+    [
+        # Track at 25 deg: the old check compared the env's tilt with itself
+        (TRACK, {"alpha": math.radians(25.0)}, None, "tilt"),
+        (TRACK, {"reference_period": [3.0, 6.0]}, None, "reference period"),
+        (TRACK, {"reference_amplitude": 0.8}, None, "reference amplitude"),
+        (TRACK, {}, {"reference_period": [4.0, 7.0]}, "reference period"),
+        (RESTAB, {"alpha": math.radians(18.0)}, None, "tilt"),
+        (RESTAB, {"alpha_range": [math.radians(19.0), math.radians(22.0)]}, None, "tilt"),
+        (RESTAB, {}, {"damping": [0.02, 0.06]}, "damping"),
+        (RESTAB, {"damping": 0.1}, None, "damping"),
+        (RESTAB, {"lhat": 0.7}, None, "lhat"),
+        (RESTAB, {"model": "quasistatic"}, None, "model"),
+        (TILT, {"tilt_range": [math.radians(15.0), 0.5373576931288214]}, None, "tilt range"),
+        (TILT, {"control_load": True}, None, "actions"),
+    ],
+)
+def test_a_scene_outside_a_trained_range_is_refused_naming_it(env_id, change, options, word):
+    kw = {**shipped_scene(env_id), **change}
+    env = gymnasium.make(env_id, **kw)
+    fits, reason = policy_fits_env(_shipped(env_id), env, options)
+    assert not fits and word in reason, reason
+    # the reason reaches a caller that loads the policy for that env
+    wrapped = ResetOptions(env, options) if options else env
+    with pytest.raises(PolicyMismatchError, match=word):
+        load_shipped_policy(env_id, wrapped, strict=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert load_shipped_policy(env_id, wrapped) is None
+    assert any(word in str(w.message) for w in caught)
+
+
+def test_ranges_inside_the_trained_ones_fit():
+    kw = {**shipped_scene(RESTAB), "alpha_range": [math.radians(19.5), math.radians(20.5)]}
+    env = ResetOptions(gymnasium.make(RESTAB, **kw), {"damping": [0.045, 0.055]})
+    assert policy_fits_env(_shipped(RESTAB), env) == (True, "fits")
+    assert load_shipped_policy(RESTAB, env, strict=True) is not None
+
+
+# ------------------------------------------------------------------ evaluate
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    pytest.importorskip("stable_baselines3")
+    root = tmp_path_factory.mktemp("evalruns")
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    r = subprocess.run(
+        [sys.executable, "-m", "rodsleeve_cli", "train", "--timesteps", "512", "--n-envs", "4",
+         "--model", "quasistatic", "--out", str(root), "--run-name", "tiny", "--eval-freq", "0",
+         "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress"],
+        check=False, capture_output=True, text=True, timeout=600, env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    return root / "tiny"
+
+
+def test_robustness_table_and_kept_baselines(tiny_run):
+    from training.evaluate import evaluate_run
+
+    kw = dict(episodes=4, seed=100, ramp_rates=4, models=("default", "modal"),
+              delays=(0, 1), noises=(0.0, 0.01))
+    first = evaluate_run(tiny_run, baselines=True, **kw)
+    assert len(first.robustness) == 8
+    keys = {(r["model"], r["action_delay"], r["observation_noise"]) for r in first.robustness}
+    assert keys == {(m, d, x) for m in ("quasistatic", "modal") for d in (0, 1)
+                    for x in (0.0, 0.01)}
+    own = next(r for r in first.robustness if r == {**r, "model": "quasistatic",
+                                                   "action_delay": 0, "observation_noise": 0.0})
+    assert own["success_rate"] == first.agent.success_rate
+    assert own["mean_return"] == first.agent.mean_return
+    # a delayed or noisy condition is a different experiment: its returns differ
+    delayed = next(r for r in first.robustness if r["model"] == "quasistatic"
+                   and r["action_delay"] == 1 and r["observation_noise"] == 0.0)
+    assert delayed["mean_return"] != own["mean_return"]
+    saved = json.loads((tiny_run / "evaluation_config.json").read_text())
+    assert saved["baselines"] and len(saved["robustness"]) == 8
+    # agent only: the saved baselines of the same episodes are kept, not overwritten
+    again = evaluate_run(tiny_run, baselines=False, **kw)
+    kept = json.loads((tiny_run / "evaluation_config.json").read_text())
+    assert again.baselines_kept_from == "evaluation_config.json"
+    assert [b["name"] for b in kept["baselines"]] == [b["name"] for b in saved["baselines"]]
+    assert [b["success_rate"] for b in kept["baselines"]] == [
+        b["success_rate"] for b in saved["baselines"]]
+    assert kept["sweep"] == saved["sweep"]
+    # agent only on other episodes: written beside, the baselines file untouched
+    evaluate_run(tiny_run, baselines=False, **{**kw, "seed": 500})
+    assert json.loads((tiny_run / "evaluation_config.json").read_text()) == kept
+    other = json.loads((tiny_run / "evaluation_config_agent.json").read_text())
+    assert other["seed"] == 500 and other["baselines"] == []
+
+
+def test_evaluate_command_shows_a_progress_bar_with_an_eta(tiny_run):
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    r = subprocess.run(
+        [sys.executable, "-m", "rodsleeve_cli", "evaluate", str(tiny_run), "--episodes", "3",
+         "--no-baselines", "--models", "default", "--delays", "0,1", "--noises", "0"],
+        check=False, capture_output=True, text=True, timeout=600, env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "rod-step" in r.stderr and "<" in r.stderr  # tqdm: [elapsed<remaining]
+    assert "agent by condition" in r.stdout
+    lines = [ln for ln in r.stdout.splitlines() if "quasistatic" in ln and "%" in ln]
+    assert len(lines) == 2
+    bad = subprocess.run(
+        [sys.executable, "-m", "rodsleeve_cli", "evaluate", str(tiny_run), "--delays", "x"],
+        check=False, capture_output=True, text=True, timeout=600, env=env,
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_rollout_with_delay_equals_the_wrapped_single_env():
+    """The evaluation's batched delay and noise are the wrappers' (row 0 against a single
+    env driven by the same constant-ramp policy)."""
+    from training.evaluate import ConstantRows, rollout
+    from training.wrappers import ActionDelay, ObservationNoise
+
+    seeds = [21, 22]
+    acts = np.array([[0.07], [0.09]], dtype=np.float32).astype(np.float64)
+    batch = rollout(RESTAB, {}, None, lambda v: ConstantRows(acts), seeds,
+                    action_delay=1, observation_noise=0.01)
+    assert batch.steps.min() > 100
+    for i, s in enumerate(seeds):
+        env = ObservationNoise(ActionDelay(gymnasium.make(RESTAB), 1), 0.01)
+        env.reset(seed=s)
+        ret, steps = 0.0, 0
+        while True:
+            _, r, term, trunc, info = env.step(acts[i].astype(np.float32))
+            ret += r
+            steps += 1
+            if term or trunc:
+                break
+        assert steps == batch.steps[i] and ret == pytest.approx(batch.returns[i], rel=1e-12)
+        assert info["restabilize_time"] == batch.restabilize_time[i]
