@@ -175,3 +175,27 @@ def test_rollout_with_delay_equals_the_wrapped_single_env():
                 break
         assert steps == batch.steps[i] and ret == pytest.approx(batch.returns[i], rel=1e-12)
         assert info["restabilize_time"] == batch.restabilize_time[i]
+
+
+def test_optimum_file_joins_the_baselines_on_the_same_episodes(tiny_run, tmp_path):
+    """A saved schedule that is a constant rate gives exactly the constant ramp's results."""
+    from training.evaluate import ConstantRows, evaluate_policies, evaluate_run, scene_settings
+
+    opt = tmp_path / "optimum.json"
+    opt.write_text(json.dumps({"best_actions": [0.3] * 40, "spec": {"tail_action": 0.3},
+                               "check_time": 1.0}))
+    rep = evaluate_run(tiny_run, episodes=3, seed=300, baselines=False, write=False,
+                       models=("default",), delays=(0,), noises=(0.0,), optimum=str(opt))
+    row = next(b for b in rep.baselines if b.kind == "optimum")
+    import yaml
+
+    cfg = yaml.safe_load((tiny_run / "config.yaml").read_text())
+    kw, opts = scene_settings(cfg, "config")
+    ramp = evaluate_policies(rep.env_id, kw, opts, [
+        ("r", "ramp", {}, lambda v: ConstantRows(np.full((v.num_envs, 1), 0.3)))],
+        [300, 301, 302])[0]
+    assert row.outcomes == ramp.outcomes and row.returns == ramp.returns
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    with pytest.raises(ValueError, match="optimize"):
+        evaluate_run(tiny_run, episodes=1, baselines=False, write=False, optimum=str(bad))

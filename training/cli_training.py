@@ -121,6 +121,11 @@ def add_training_parsers(subparsers) -> None:
     p.add_argument(
         "--noises", default="0,0.01", help="observation noise std [lbar] of the robustness table"
     )
+    p.add_argument(
+        "--optimum",
+        default=None,
+        help="a `rodsleeve optimize --out` file: its schedule joins the baselines (Restabilize)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=_guard(run_evaluate))
@@ -192,6 +197,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         delays=_csv(args.delays, int, "--delays"),
         noises=_csv(args.noises, float, "--noises"),
         progress=not args.no_progress,
+        optimum=args.optimum,
     )
     if args.json:
         print(dumps(rep.to_dict(), indent=1))

@@ -196,6 +196,47 @@ class PerRow:
         return np.stack([pol(o) for pol, o in zip(self.policies, obs)])
 
 
+class ScheduleRows:
+    """A batch policy playing one open-loop schedule on every row: ``actions[k]`` at step
+    ``k``, then ``tail`` (the optimum of :mod:`training.optimize`)."""
+
+    def __init__(self, actions, tail: float, n: int):
+        self.actions = np.asarray(actions, dtype=np.float64)
+        self.tail = float(tail)
+        self.n = n
+        self.k = 0
+
+    def __call__(self, obs):
+        a = self.actions[self.k] if self.k < len(self.actions) else self.tail
+        self.k += 1
+        return np.full((self.n, 1), a)
+
+
+def optimum_policy(path):
+    """``(name, kind, params, factory)`` of the schedule saved by ``rodsleeve optimize --out
+    FILE``."""
+    import json
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise ValueError(f"optimum file {str(path)!r} does not exist")
+    try:
+        res = json.loads(path.read_text())
+        actions = res["best_actions"]
+        tail = res["spec"]["tail_action"]
+    except (ValueError, KeyError, TypeError):
+        raise ValueError(
+            f"optimum file {str(path)!r} is not a `rodsleeve optimize --out` result"
+        ) from None
+    params = {"file": str(path), "check_time": res.get("check_time")}
+    return (
+        "optimized open-loop (CEM)",
+        "optimum",
+        params,
+        lambda v: ScheduleRows(actions, tail, v.num_envs),
+    )
+
+
 class ConstantRows:
     """A batch policy with a constant action per row (``actions`` (B, dim))."""
 
@@ -731,6 +772,7 @@ def evaluate_run(
     delays=ROBUSTNESS_DELAYS,
     noises=ROBUSTNESS_NOISES,
     progress: bool = False,
+    optimum=None,
 ) -> EvaluationReport:
     """Evaluate a run's agent and (``baselines``) the scripted baselines and the ramp sweep
     on episodes ``seed .. seed + episodes - 1``, and the agent under every condition of
@@ -740,7 +782,9 @@ def evaluate_run(
     ``evaluation_<scene>.json`` into the run folder; without ``baselines``, the baselines of
     an existing file on the same episodes are kept in it (and an agent-only evaluation on
     other episodes goes to ``evaluation_<scene>_agent.json``, never over saved baselines).
-    ``progress``: a tqdm bar with an ETA on stderr. ``numba_threads``: threads of the batched
+    ``progress``: a tqdm bar with an ETA on stderr. ``optimum``: a ``rodsleeve optimize
+    --out`` file (Restabilize): its schedule joins the baselines as "optimized open-loop
+    (CEM)", on the same episodes. ``numba_threads``: threads of the batched
     env kernel during the evaluation (restored afterwards)."""
     from dynamics.validation import check_int
 
@@ -771,6 +815,7 @@ def evaluate_run(
             write,
             (models, delays, noises),
             progress,
+            optimum,
         )
 
 
@@ -830,13 +875,18 @@ def _kept_baselines(path: pathlib.Path, seed, episodes, env_kwargs, options):
 
 
 def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, write,
-                  conditions, progress):
+                  conditions, progress, optimum=None):
     import time
 
     t0 = time.perf_counter()
     run = load_run(run_dir, which)
     env_id = run.env_id
     task = _TASKS[env_id]
+    opt = None
+    if optimum is not None:
+        if task != "restabilize":
+            raise ValueError(f"optimum is for RodSleeve/Restabilize-v0 runs; this run is {env_id}")
+        opt = optimum_policy(optimum)
     env_kwargs, options = scene_settings(run.config, scene)
     seeds = [seed + e for e in range(episodes)]
     models, delays, noises = conditions
@@ -911,6 +961,9 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
             kept_from = path.name
         elif path.is_file():
             path = pathlib.Path(run_dir) / f"evaluation_{scene}_agent.json"
+    if opt is not None:
+        base = [b for b in base if b.kind != "optimum"]
+        base += evaluate_policies(env_id, env_kwargs, options, [opt], seeds)
     speedup = math.nan
     ratio = math.nan
     if sweep is not None and sweep.best >= 0 and math.isfinite(agent.mean_restabilize_time):
