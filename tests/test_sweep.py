@@ -151,3 +151,13 @@ def test_missing_ray_or_bad_seeds_are_one_line_errors(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "learning_rat" in err[0]
     assert not any(tmp_path.iterdir())
+
+
+def test_experiment_registration_is_lightweight():
+    code = ("import argparse, sys; import training.cli_experiments as c; "
+            "p = argparse.ArgumentParser(); c.add_experiment_parsers(p.add_subparsers()); "
+            "heavy = [m for m in ('ray', 'torch', 'stable_baselines3', 'numba', 'rliable') "
+            "if m in sys.modules]; print(heavy); sys.exit(1 if heavy else 0)")
+    r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr

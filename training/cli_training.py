@@ -210,7 +210,9 @@ def _csv(text, kind, flag):
     try:
         return tuple(kind(x) for x in text.split(",") if x.strip())
     except ValueError:
-        raise ValueError(f"{flag} {text!r} is not allowed; allowed: comma-separated values") from None
+        raise ValueError(
+            f"{flag} {text!r} is not allowed; allowed: comma-separated values"
+        ) from None
 
 
 def run_compare(args: argparse.Namespace) -> int:

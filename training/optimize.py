@@ -16,7 +16,8 @@ distance ``|(l_in, u2) - (l_eq, u2_eq)|`` [lbar] from the quasi-static state aft
 horizon (how much vibration the schedule leaves: success is "settled within ``settle_tol``
 for ``hold_time``", a needle that a constant schedule misses), plus 100 for an episode that
 ends in a failure (ejection, jump, ...); a success adds ``min(d, 0.04)`` to its time, which
-breaks ties between times (a multiple of the control step) without reordering them. A candidate's cost is the mean over its episodes.
+breaks ties between times (a multiple of the control step) without reordering them. A
+candidate's cost is the mean over its episodes.
 
 The best schedule is re-run on ``check_model`` (default ``"reference"``, the converged
 dynamics) on the same episodes: the time there is the optimum reported in the tables, so
@@ -260,7 +261,7 @@ def optimize(spec: OptimizeSpec) -> OptimizeResult:
     mean = np.full(dim, init_mean)
     std = np.full(dim, float(spec.init_std))
     n_elite = max(2, int(round(spec.elite_fraction * spec.population)))
-    best_p, best_key, best_t = None, None, math.inf
+    best_p, best_t = None, math.inf
     history = []
     evals = 0
     kw = dict(env_kwargs, model=spec.model)

@@ -82,7 +82,10 @@ def aggregate(scores, reps: int = 2000, seed: int = 0, use_rliable: bool | None 
                          'pip install -e ".[tune]"')
     if lib is not None and x.shape[0] > 1:
         library, metrics = lib
-        func = lambda s: np.array([metrics.aggregate_mean(s), metrics.aggregate_iqm(s)])  # noqa: E731
+
+        def func(s):
+            return np.array([metrics.aggregate_mean(s), metrics.aggregate_iqm(s)])
+
         import warnings
 
         with warnings.catch_warnings():  # arch's random_state deprecation
