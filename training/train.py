@@ -20,7 +20,7 @@ A run folder (``<out>/<run name>``) holds:
 ==============================  ==========================================================
 
 Validation runs the deterministic policy on fixed episodes (seeds ``eval_seed ..``, the
-config's scene randomization) every ``eval_freq`` steps, through the same rollout as
+config's scene randomization, action delay and observation noise) every ``eval_freq`` steps, through the same rollout as
 ``rodsleeve evaluate`` (:func:`training.evaluate.rollout`).
 """
 
@@ -209,6 +209,8 @@ def _callbacks(run_dir, cfg, args, venv, env_id, n_envs, total):
                 cfg.get("reset_options"),
                 agent_policy(self.model, vn),
                 self.seeds,
+                action_delay=cfg.get("action_delay", 0),
+                observation_noise=cfg.get("observation_noise", 0.0),
             )
             s = stats_of(batch, "agent", "agent", task)
             row = [
