@@ -132,3 +132,16 @@ def test_bad_delay_is_a_clear_error(bad):
 def test_bad_noise_is_a_clear_error(bad):
     with pytest.raises(ValueError, match="observation_noise"):
         check_noise(bad)
+
+
+def test_noise_entries_can_be_chosen_and_are_checked():
+    clean = _episode(gymnasium.make(RESTAB, model="quasistatic"), 4, steps=20)
+    noisy = _episode(ObservationNoise(gymnasium.make(RESTAB, model="quasistatic"), 0.01,
+                                      entries=("theta_tip",)), 4, steps=20)
+    from envs.base import OBS_NAMES
+
+    k = OBS_NAMES.index("theta_tip")
+    assert not np.array_equal(clean[:, k], noisy[:, k])
+    assert np.array_equal(np.delete(clean, k, axis=1), np.delete(noisy, k, axis=1))
+    with pytest.raises(ValueError, match="entries"):
+        ObservationNoise(gymnasium.make(RESTAB), 0.01, entries=("u3",))

@@ -43,10 +43,16 @@ __all__ = [
 NOISY_OBS = ("l_in", "u1", "u2")
 
 
-def _noisy_idx():
+def _noisy_idx(entries=NOISY_OBS):
     from envs.base import OBS_NAMES
 
-    return np.array([OBS_NAMES.index(n) for n in NOISY_OBS])
+    bad = [n for n in entries if n not in OBS_NAMES]
+    if bad or not entries:
+        raise ValueError(
+            f"observation noise entries {list(entries)!r} are not allowed; allowed: a non-empty "
+            f"list of {list(OBS_NAMES)}"
+        )
+    return np.array([OBS_NAMES.index(n) for n in entries])
 
 DELAY_TAG = 0xDE1A
 NOISE_TAG = 0x0153
@@ -127,13 +133,14 @@ class ActionDelay(gymnasium.Wrapper):
 
 
 class ObservationNoise(gymnasium.Wrapper):
-    """Gaussian noise of standard deviation ``std`` [lbar] on :data:`NOISY_OBS`."""
+    """Gaussian noise of standard deviation ``std`` on the observation ``entries`` (names of
+    :data:`envs.base.OBS_NAMES`; default :data:`NOISY_OBS`, the positions in lbar)."""
 
-    def __init__(self, env, std=0.01):
+    def __init__(self, env, std=0.01, entries=NOISY_OBS):
         super().__init__(env)
         self.std = check_noise(std)
         self._rng = None
-        self._idx = _noisy_idx()
+        self._idx = _noisy_idx(tuple(entries))
 
     def _noisy(self, obs):
         o = np.array(obs, dtype=np.float64)
@@ -161,10 +168,10 @@ class BatchDelayNoise:
     :meth:`observe` on every observation, :meth:`act` on every chosen action, and
     :meth:`reset_rows` when rows start a new episode without a seed (autoreset)."""
 
-    def __init__(self, seeds, act_dim: int, delay=0, std=0.0):
+    def __init__(self, seeds, act_dim: int, delay=0, std=0.0, entries=NOISY_OBS):
         self.delay_range = check_delay(delay)
         self.std = check_noise(std)
-        self._idx = _noisy_idx()
+        self._idx = _noisy_idx(tuple(entries))
         seeds = [int(s) for s in seeds]
         n = len(seeds)
         self._delay_rngs = [_rng(s, DELAY_TAG) for s in seeds]
