@@ -161,3 +161,22 @@ def test_experiment_registration_is_lightweight():
     r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_grid_sweep_serially_trains_every_point_on_every_seed(tmp_path):
+    """2 grid points x 1 seed without Ray: the points' rows and aggregates are kept apart,
+    and a grid value reaches the trial's resolved config."""
+    import yaml
+
+    from training.sweep import SweepSpec, run_sweep
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(_CONFIG.replace("n_timesteps: 2048", "n_timesteps: 1024"))
+    res = run_sweep(SweepSpec(config=str(cfg), seeds=(3,), grid={"n_epochs": [1, 2]},
+                              eval_episodes=2, out=str(tmp_path), name="grid", backend="serial",
+                              reps=200))
+    assert [r["point"] for r in res.rows] == ["n_epochs=1", "n_epochs=2"]
+    assert set(res.aggregates) == {"n_epochs=1", "n_epochs=2"}
+    for r, epochs in zip(res.rows, (1, 2)):
+        run_cfg = yaml.safe_load((pathlib.Path(r["run_dir"]) / "config.yaml").read_text())
+        assert run_cfg["n_epochs"] == epochs and r["seed"] == 3
