@@ -32,6 +32,7 @@ _REGISTRARS = (
     ("dynamics.cli_simulate", "add_simulate_parser"),
     ("training.cli_demo", "add_demo_parser"),
     ("training.cli_training", "add_training_parsers"),
+    ("training.cli_experiments", "add_experiment_parsers"),
     ("benchmarks.cli", "add_bench_parser"),
     ("dynamics.cli_cache", "add_cache_parser"),
 )
