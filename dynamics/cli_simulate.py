@@ -56,13 +56,22 @@ def add_simulate_parser(subparsers) -> None:
                    help="ramp duration [T0] >= 0 (0: a step load on the rod at rest)")
     p.add_argument("--t-end", required=True, metavar="T", help="end time [T0] > 0")
     p.add_argument("--modes", default=None, metavar="N",
-                   help="number of rotation modes N in [1, 64] (default 3 for env, 12 for "
+                   help="number of rotation modes N in [1, 64] (default for env: chosen by "
+                   "the modal error estimate, N = 4, 6, ... <= 16; 12 for converged and "
                    "reference)")
+    p.add_argument("--tol", default=None, metavar="TOL",
+                   help="error tolerance [lbar] of the exit and tip positions, in [1e-9, 0.1] "
+                   "(default 1e-3; env and converged): the integrator's local error control "
+                   "and the choice of N")
+    p.add_argument("--substep-scale", default=None, metavar="S",
+                   help="fixed substeps h <= S (1 - l_in)^2 [T0] instead of the error control "
+                   "(the old integrator; env only)")
     p.add_argument("--dt", default="0.05", metavar="DT",
                    help="env step / output interval [T0] > 0 (default 0.05)")
-    p.add_argument("--method", default="env", metavar="{env,reference}",
-                   help="env: the environments' fixed-step Gauss integrator; reference: scipy "
-                   "solve_ivp (DOP853, tight tolerances) on the same equations")
+    p.add_argument("--method", default="env", metavar="{env,converged,reference}",
+                   help="env: the environments' Gauss integrator, error-controlled; converged: "
+                   "the same at tol 1e-7 and N = 12; reference: scipy solve_ivp (DOP853, "
+                   "tight tolerances) on the same equations")
     p.add_argument("--out", required=True, metavar="CSV", help="trajectory CSV file to write")
     p.add_argument("--plot", metavar="FILE", help="write a PNG plot of the trajectory")
     p.add_argument("--gif", metavar="FILE", help="write an animated GIF of the rod")
@@ -82,10 +91,29 @@ def _parse(args):
     t_end = check_real("t_end", args.t_end, 0.0, low_open=True, unit="T0")
     dt = check_real("dt", args.dt, 0.0, low_open=True, unit="T0")
     modes = None if args.modes is None else check_int("modes", _int_like(args.modes), 1, 64)
-    check_choice("method", args.method, ("env", "reference"))
+    check_choice("method", args.method, ("env", "converged", "reference"))
     if t_end / dt > 5e7:
         raise ValueError(f"t_end / dt = {t_end / dt:g} steps is too many; allowed: <= 5e7")
     return q, alpha_deg, lhat, damping, p_final, ramp_time, t_end, dt, modes
+
+
+def _accuracy_options(args) -> dict:
+    """``tol``/``settings`` keywords of :func:`dynamics.simulation.simulate` from ``--tol`` and
+    ``--substep-scale`` (checked there and here)."""
+    from .validation import check_real
+
+    kw = {}
+    tol = getattr(args, "tol", None)
+    scale = getattr(args, "substep_scale", None)
+    if tol is not None and scale is not None:
+        raise ValueError("give --tol (error control) or --substep-scale (fixed substeps), "
+                         "not both")
+    if tol is not None:
+        kw["tol"] = check_real("tol", tol, 1e-9, 0.1, unit="lbar")
+    if scale is not None:
+        kw["settings"] = {"substep_scale": check_real("substep_scale", scale, 0.0,
+                                                      low_open=True, unit="T0")}
+    return kw
 
 
 def _int_like(text):
@@ -188,7 +216,7 @@ def run_simulate(args) -> int:
         alpha = math.radians(alpha_deg)
         n_steps = int(math.ceil(t_end / dt))
         res = simulate(q, alpha, lhat, damping, p=ramp(p_final, ramp_time), t_end=t_end, dt=dt,
-                       n_modes=modes, method=args.method,
+                       n_modes=modes, method=args.method, **_accuracy_options(args),
                        breakpoints=(ramp_time,) if ramp_time > 0 else (),
                        progress=n_steps > PROGRESS_STEPS and sys.stderr.isatty())
         _write_csv(args.out, res)
@@ -210,6 +238,11 @@ def run_simulate(args) -> int:
         "events": [{"kind": e.kind, "t": e.t, "message": e.message} for e in res.events],
         "final_state": res.final_state(), "energy_drift": res.energy_drift,
         "wall_time": res.wall_time, "steps": res.steps, "substeps": res.substeps,
+        "tol": res.tol, "modes_tried": list(res.modes_tried),
+        "modal_error_estimate": res.modal_error_estimate,
+        "time_error_estimate": res.time_error_estimate,
+        "max_substeps_per_step": res.max_substeps_per_step,
+        "rejected_pairs": res.rejected_pairs,
         "out": args.out,
     }
     if args.json:

@@ -66,16 +66,17 @@ import numba
 import numpy as np
 
 from . import model as _m
-from .model import (N_PARAMS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SET_MAX_NEWTON,
+from .model import (N_PARAMS, N_SETTINGS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SET_MAX_NEWTON,
                     SET_MAX_SUBSTEPS, SET_MIN_OUTSIDE, SET_NEWTON_TOL, SET_SUBSTEP_SCALE,
-                    _NODE_ROWS, _lu_factor, _lu_solve, mass_and_stiffness, residual)
+                    SET_TIME_TOL, SET_TRACK_POWER, _NODE_ROWS, _lu_factor, _lu_solve,
+                    energies, mass_and_stiffness, residual, tip_position)
 from .validation import check_real
 
 __all__ = [
-    "step_rod", "step_batch", "rollout", "advance", "STATUS_MESSAGES", "STATUS_OK",
+    "step_rod", "step_batch", "rollout", "rollout_diagnostics", "advance", "STATUS_MESSAGES", "STATUS_OK",
     "STATUS_FULLY_INSERTED", "STATUS_EJECTED", "STATUS_DIVERGED", "STATUS_SOLVE_FAILED",
     "STATUS_INVALID_INPUT", "INFO_TIME", "INFO_SUBSTEPS", "INFO_NEWTON", "INFO_HALVINGS",
-    "INFO_JACOBIANS", "INFO_SUBSTEP", "status_message",
+    "INFO_JACOBIANS", "INFO_SUBSTEP", "INFO_ERROR_ESTIMATE", "INFO_POWER_WORK", "status_message",
 ]
 
 STATUS_OK = 0
@@ -114,6 +115,8 @@ INFO_NEWTON = 2
 INFO_HALVINGS = 3
 INFO_JACOBIANS = 4
 INFO_SUBSTEP = 5
+INFO_ERROR_ESTIMATE = 6
+INFO_POWER_WORK = 7
 
 _SQ3 = math.sqrt(3.0)
 _C1 = 0.5 - _SQ3 / 6.0
@@ -137,18 +140,29 @@ _E21 = 1.0 - (1.0 + _C2 - _C1) / (_C2 - _C1)
 _E22 = (1.0 + _C2 - _C1) / (_C2 - _C1)
 
 
+#: The error control's local bound is ``_TOL_SAFETY tol`` per unit time, so that the error
+#: accumulated over runs of tens of T0 (ringing, step loads) stays below ``tol`` (measured:
+#: docs/dynamics.md; 0.1 left 2.3 tol on a ring-down near full insertion, 0.03 1.3 tol).
+_TOL_SAFETY = 0.02
+
+
 @numba.njit(cache=True)
-def _build_newton(q0, u0, h, P, alpha, params, model, work, M0, K0, E, piv, qm):
-    """Newton matrix of the two Gauss stages, factored in place; ``M0``, ``K0`` at the
-    predicted midpoint ``q0 + h u0 / 2`` (scratch ``qm``). False if singular."""
+def _midpoint_matrices(q0, u0, h, P, alpha, params, model, work, M0, K0, qm):
+    """``M0``, ``K0`` at the predicted midpoint ``q0 + h u0 / 2`` of a substep ``h``."""
     n = q0.shape[0]
-    c = params[2]
     for i in range(n):
         qm[i] = q0[i] + 0.5 * h * u0[i]
     if not (qm[0] < 1.0):
         for i in range(n):
             qm[i] = q0[i]
     mass_and_stiffness(qm, P, alpha, params, model, work, M0, K0)
+
+
+@numba.njit(cache=True)
+def _factor_newton(M0, K0, h, c, E, piv):
+    """Newton matrix ``delta_ij M0 + h A_ij c M0 + h^2 (A^2)_ij K0`` of the two Gauss stages,
+    factored in place. False if singular."""
+    n = M0.shape[0]
     h2 = h * h
     for i in range(n):
         for j in range(n):
@@ -163,6 +177,14 @@ def _build_newton(q0, u0, h, P, alpha, params, model, work, M0, K0, E, piv, qm):
 
 
 @numba.njit(cache=True)
+def _build_newton(q0, u0, h, P, alpha, params, model, work, M0, K0, E, piv, qm):
+    """Newton matrix of the two Gauss stages, factored in place; ``M0``, ``K0`` at the
+    predicted midpoint ``q0 + h u0 / 2`` (scratch ``qm``). False if singular."""
+    _midpoint_matrices(q0, u0, h, P, alpha, params, model, work, M0, K0, qm)
+    return _factor_newton(M0, K0, h, params[2], E, piv)
+
+
+@numba.njit(cache=True)
 def _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h):
     work[INFO_TIME] = t
     work[INFO_SUBSTEPS] = n_sub
@@ -170,6 +192,175 @@ def _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h):
     work[INFO_HALVINGS] = n_rej
     work[INFO_JACOBIANS] = n_jac
     work[INFO_SUBSTEP] = h
+
+
+@numba.njit(cache=True)
+def _gauss_solve(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work, E, piv,
+                 Q, U, Z, F, lmin, tol, max_newton):
+    """Simplified Newton iteration on the two Gauss stage accelerations ``Z`` (2, n) of one
+    substep ``h`` from ``(q0, u0)`` at time ``t`` inside the env step ``dt`` (controls linear
+    in between). ``Z`` holds the predictor on entry, the solution on exit. ``E``/``piv``: the
+    factored Newton matrix. Returns ``(converged, sweeps)``."""
+    n = q0.shape[0]
+    m2 = 2 * n
+    k = params[0]
+    h2 = h * h
+    converged = False
+    err_prev = 1e300
+    iters = 0
+    for it in range(max_newton):
+        iters = it + 1
+        bad = False
+        for s in range(2):
+            if s == 0:
+                cs = _C1
+                b1 = _B11
+                b2 = _B12
+                a1 = _A11
+                a2 = _A12
+            else:
+                cs = _C2
+                b1 = _B21
+                b2 = _B22
+                a1 = _A21
+                a2 = _A22
+            for i in range(n):
+                Q[s, i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
+                U[s, i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
+            if not (Q[s, 0] < 1.0 - 0.25 * lmin):
+                bad = True
+                break
+            ts = (t + cs * h) / dt
+            residual(Q[s], U[s], Z[s], k * (p0 + (p1 - p0) * ts),
+                     alpha0 + (alpha1 - alpha0) * ts, params, model, work,
+                     F[s * n:(s + 1) * n])
+        if bad:
+            break
+        for i in range(m2):
+            F[i] = -F[i]
+        _lu_solve(E, piv, F)
+        err = 0.0
+        zmax = 0.0
+        for i in range(n):
+            Z[0, i] += F[i]
+            Z[1, i] += F[n + i]
+            d = max(abs(F[i]), abs(F[n + i]))
+            if not (d < 1e300):    # NaN or inf
+                bad = True
+            err = max(err, d)
+            zmax = max(zmax, abs(Z[0, i]), abs(Z[1, i]))
+        if bad:
+            break
+        err *= h2
+        # tolerance per unit of simulated time, with a floor at round-off
+        tol_h = max(tol * h, 1e-14 * h2 * (1.0 + zmax))
+        if err <= tol_h:
+            converged = True
+            break
+        if it >= 1:
+            theta = err / err_prev
+            if theta >= 0.9:
+                break
+            if theta / (1.0 - theta) * err <= tol_h:
+                converged = True
+                break
+        err_prev = err
+    return converged, iters
+
+
+@numba.njit(cache=True)
+def _gauss_point(q0, u0, h, Z, q1, u1):
+    """The end point of a solved Gauss substep: ``q1 = q0 + h u0 + h^2 (b^T A) Z``,
+    ``u1 = u0 + h b^T Z``."""
+    n = q0.shape[0]
+    h2 = h * h
+    for i in range(n):
+        q1[i] = q0[i] + h * u0[i] + h2 * (_BA1 * Z[0, i] + _BA2 * Z[1, i])
+        u1[i] = u0[i] + 0.5 * h * (Z[0, i] + Z[1, i])
+
+
+@numba.njit(cache=True)
+def _extrapolate(Z, ratio):
+    """Predictor of the next substep's stages from this one's: the line through the stage
+    accelerations at ``c_1, c_2``, evaluated at ``1 + ratio c_i`` (``ratio`` = next substep /
+    this substep; ``ratio = 1`` gives the fixed-step predictor ``_E``)."""
+    n = Z.shape[1]
+    for i in range(n):
+        z1 = Z[0, i]
+        z2 = Z[1, i]
+        s = (z2 - z1) / (_C2 - _C1)
+        Z[0, i] = z1 + (1.0 + ratio * _C1 - _C1) * s
+        Z[1, i] = z1 + (1.0 + ratio * _C2 - _C1) * s
+
+
+@numba.njit(cache=True)
+def _substep_power(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work, Z, qs,
+                   tip, en):
+    r"""Work [B/lbar] done on the rod during a solved substep by the time-varying load and by
+    damping, by the Gauss quadrature on the stages (order 4, as the motion):
+    ``h sum_i b_i [dV/dt|_q (Q_i, t_i) - 2 c T(Q_i, U_i)]`` with
+    ``dV/dt|_q = P'(x cos a - y sin a) + P a' (-x sin a - y cos a)`` at the tip ``(x, y)``.
+    ``qs`` (2n,), ``tip`` (2,), ``en`` (4,) scratch."""
+    n = q0.shape[0]
+    k = params[0]
+    c = params[2]
+    h2 = h * h
+    dP = k * (p1 - p0) / dt
+    da = (alpha1 - alpha0) / dt
+    w = 0.0
+    for s in range(2):
+        if s == 0:
+            cs = _C1
+            b1 = _B11
+            b2 = _B12
+            a1 = _A11
+            a2 = _A12
+        else:
+            cs = _C2
+            b1 = _B21
+            b2 = _B22
+            a1 = _A21
+            a2 = _A22
+        for i in range(n):
+            qs[i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
+            qs[n + i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
+        ts = (t + cs * h) / dt
+        P = k * (p0 + (p1 - p0) * ts)
+        a = alpha0 + (alpha1 - alpha0) * ts
+        tip_position(qs, model, work, tip)
+        ca = math.cos(a)
+        sa = math.sin(a)
+        pw = dP * (tip[0] * ca - tip[1] * sa) + P * da * (-tip[0] * sa - tip[1] * ca)
+        if c != 0.0:
+            energies(qs, P, a, params, model, work, en)
+            pw -= 2.0 * c * en[0]
+        w += 0.5 * pw
+    return h * w
+
+
+@numba.njit(cache=True)
+def _energy_ok(u0, M0, escale, limit):
+    """Divergence check on the kinetic energy ``u^T M u / 2`` (``M`` at the midpoint)."""
+    n = u0.shape[0]
+    kin = 0.0
+    for i in range(n):
+        for j in range(n):
+            kin += u0[i] * M0[i, j] * u0[j]
+    return 0.5 * kin <= limit * escale
+
+
+@numba.njit(cache=True)
+def _restore(state, backup):
+    for i in range(state.shape[0]):
+        state[i] = backup[i]
+
+
+@numba.njit(cache=True)
+def _store(state, q0, u0):
+    n = q0.shape[0]
+    for i in range(n):
+        state[i] = q0[i]
+        state[n + i] = u0[i]
 
 
 @numba.njit(cache=True)
@@ -190,6 +381,8 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     dt : float
         Env step [T0], > 0.
     model : RodModel
+        ``model.settings[SET_TIME_TOL] > 0`` selects the error-controlled substeps
+        (:func:`_step_controlled`), 0 the fixed substeps (:func:`_step_fixed`).
     work : (>= work_size(model),) float64
         Scratch memory; ``work[:8]`` receives the diagnostics ``INFO_*``.
     """
@@ -200,7 +393,7 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
         work[i] = 0.0
     # ---- input checks (never NaN, never a hang)
     if (state.shape[0] != 2 * n or N != model.phi.shape[0] or params.shape[0] < N_PARAMS
-            or work.shape[0] < _m._work_size(N, G)):
+            or work.shape[0] < _m._work_size(N, G) or model.settings.shape[0] < N_SETTINGS):
         return STATUS_INVALID_INPUT
     if not (dt > 0.0 and math.isfinite(dt) and math.isfinite(p0) and math.isfinite(p1)):
         return STATUS_INVALID_INPUT
@@ -216,6 +409,25 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     for i in range(2 * n):
         if not math.isfinite(state[i]):
             return STATUS_INVALID_INPUT
+    lmin = model.settings[SET_MIN_OUTSIDE]
+    if state[0] <= -lhat:
+        return STATUS_EJECTED
+    if 1.0 - state[0] <= lmin:
+        return STATUS_FULLY_INSERTED
+    if model.settings[SET_TIME_TOL] > 0.0:
+        return _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work)
+    return _step_fixed(state, p0, p1, alpha0, alpha1, params, dt, model, work)
+
+
+@numba.njit(cache=True)
+def _step_fixed(state, p0, p1, alpha0, alpha1, params, dt, model, work):
+    """The fixed-substep control: ``h = dt / ceil(dt / (sigma L^2))``, reduced when the
+    outside part shortens, halved when Newton fails (inputs checked by :func:`step_rod`)."""
+    n = state.shape[0] // 2
+    N = n - 1
+    G = model.xi.shape[0]
+    k = params[0]
+    lhat = params[1]
     st = model.settings
     sigma = st[SET_SUBSTEP_SCALE]
     lmin = st[SET_MIN_OUTSIDE]
@@ -223,10 +435,7 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     max_newton = int(st[SET_MAX_NEWTON])
     max_sub = int(st[SET_MAX_SUBSTEPS])
     max_rej = int(st[SET_MAX_HALVINGS])
-    if state[0] <= -lhat:
-        return STATUS_EJECTED
-    if 1.0 - state[0] <= lmin:
-        return STATUS_FULLY_INSERTED
+    track = st[SET_TRACK_POWER] != 0.0
 
     # ---- work layout
     base = 8 + _NODE_ROWS * G + 2 * N * G
@@ -256,6 +465,11 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     base += n
     q1 = work[base:base + n]
     u1 = work[base + n:base + 2 * n]
+    base += 2 * n
+    qs = work[base:base + m2]
+    base += m2
+    tip = work[base:base + 2]
+    en = work[base + 2:base + 6]
 
     for i in range(n):
         q0[i] = state[i]
@@ -279,9 +493,8 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     n_sub = 0
     n_newton = 0
     n_jac = 0
-    iters = 0
+    power = 0.0
     while nleft > 0:
-        h2 = h * h
         if need_jac:
             tm = (t + 0.5 * h) / dt
             ok = _build_newton(q0, u0, h, k * (p0 + (p1 - p0) * tm),
@@ -291,84 +504,19 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
             need_jac = False
             L_ref = 1.0 - q0[0]
             if not ok:
-                for i in range(2 * n):
-                    state[i] = backup[i]
+                _restore(state, backup)
                 _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
                 return STATUS_SOLVE_FAILED
-            if n_jac == 1:
-                # divergence check on the kinetic energy u^T M u / 2 (M at the midpoint)
-                kin = 0.0
-                for i in range(n):
-                    for j in range(n):
-                        kin += u0[i] * M0[i, j] * u0[j]
-                if not (0.5 * kin <= st[SET_ENERGY_LIMIT] * escale):
-                    _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
-                    return STATUS_DIVERGED
+            if n_jac == 1 and not _energy_ok(u0, M0, escale, st[SET_ENERGY_LIMIT]):
+                _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+                return STATUS_DIVERGED
         if not have_pred:
             for i in range(n):
                 Z[0, i] = 0.0
                 Z[1, i] = 0.0
-        # ---- simplified Newton on the stage accelerations
-        converged = False
-        err_prev = 1e300
-        iters = 0
-        for it in range(max_newton):
-            iters = it + 1
-            bad = False
-            for s in range(2):
-                if s == 0:
-                    cs = _C1
-                    b1 = _B11
-                    b2 = _B12
-                    a1 = _A11
-                    a2 = _A12
-                else:
-                    cs = _C2
-                    b1 = _B21
-                    b2 = _B22
-                    a1 = _A21
-                    a2 = _A22
-                for i in range(n):
-                    Q[s, i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
-                    U[s, i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
-                if not (Q[s, 0] < 1.0 - 0.25 * lmin):
-                    bad = True
-                    break
-                ts = (t + cs * h) / dt
-                residual(Q[s], U[s], Z[s], k * (p0 + (p1 - p0) * ts),
-                         alpha0 + (alpha1 - alpha0) * ts, params, model, work,
-                         F[s * n:(s + 1) * n])
-            if bad:
-                break
-            for i in range(m2):
-                F[i] = -F[i]
-            _lu_solve(E, piv, F)
-            err = 0.0
-            zmax = 0.0
-            for i in range(n):
-                Z[0, i] += F[i]
-                Z[1, i] += F[n + i]
-                d = max(abs(F[i]), abs(F[n + i]))
-                if not (d < 1e300):    # NaN or inf
-                    bad = True
-                err = max(err, d)
-                zmax = max(zmax, abs(Z[0, i]), abs(Z[1, i]))
-            if bad:
-                break
-            err *= h2
-            # tolerance per unit of simulated time, with a floor at round-off
-            tol_h = max(tol * h, 1e-14 * h2 * (1.0 + zmax))
-            if err <= tol_h:
-                converged = True
-                break
-            if it >= 1:
-                theta = err / err_prev
-                if theta >= 0.9:
-                    break
-                if theta / (1.0 - theta) * err <= tol_h:
-                    converged = True
-                    break
-            err_prev = err
+        converged, iters = _gauss_solve(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params,
+                                        model, work, E, piv, Q, U, Z, F, lmin, tol,
+                                        max_newton)
         n_newton += iters
         if not converged:
             if n_rej < max_rej and h > h_min:
@@ -379,15 +527,14 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
                 need_jac = True
                 have_pred = False
                 continue
-            for i in range(2 * n):
-                state[i] = backup[i]
+            _restore(state, backup)
             _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
             return STATUS_SOLVE_FAILED
-        # ---- the new point
-        for i in range(n):
-            q1[i] = q0[i] + h * u0[i] + h2 * (_BA1 * Z[0, i] + _BA2 * Z[1, i])
-            u1[i] = u0[i] + 0.5 * h * (Z[0, i] + Z[1, i])
-        # ---- accept
+        if track:
+            power += _substep_power(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model,
+                                    work, Z, qs, tip, en)
+        # ---- the new point, accepted
+        _gauss_point(q0, u0, h, Z, q1, u1)
         for i in range(n):
             q0[i] = q1[i]
             u0[i] = u1[i]
@@ -397,27 +544,15 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
             t = dt
         else:
             t += h
-        status = STATUS_OK
-        finite = True
-        for i in range(n):
-            if not (math.isfinite(q0[i]) and math.isfinite(u0[i])):
-                finite = False
-        if not finite:
-            status = STATUS_DIVERGED
-        elif q0[0] <= -lhat:
-            status = STATUS_EJECTED
-        elif 1.0 - q0[0] <= lmin:
-            status = STATUS_FULLY_INSERTED
+        status = _point_status(q0, u0, lhat, lmin)
         if status == STATUS_DIVERGED:
-            for i in range(2 * n):
-                state[i] = backup[i]
+            _restore(state, backup)
             _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
             return status
         if status != STATUS_OK or nleft == 0:
-            for i in range(n):
-                state[i] = q0[i]
-                state[n + i] = u0[i]
+            _store(state, q0, u0)
             _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            work[INFO_POWER_WORK] = power
             return status
         # ---- predictor for the next substep: the stage accelerations' line, extrapolated
         for i in range(n):
@@ -438,6 +573,276 @@ def step_rod(state, p0, p1, alpha0, alpha1, params, dt, model, work):
                 nleft = nn
                 need_jac = True
                 have_pred = False
+        if iters >= 5 or L < 0.8 * L_ref:
+            need_jac = True
+    return STATUS_OK
+
+
+@numba.njit(cache=True)
+def _point_status(q0, u0, lhat, lmin):
+    """Status of an accepted point: divergence (non-finite), ejection, full insertion, OK."""
+    for i in range(q0.shape[0]):
+        if not (math.isfinite(q0[i]) and math.isfinite(u0[i])):
+            return STATUS_DIVERGED
+    if q0[0] <= -lhat:
+        return STATUS_EJECTED
+    if 1.0 - q0[0] <= lmin:
+        return STATUS_FULLY_INSERTED
+    return STATUS_OK
+
+
+@numba.njit(cache=True)
+def _position_difference(qa, qb, model, work, tip_a, tip_b):
+    """``max(|l_a - l_b|, |tip_a - tip_b|)`` [lbar]: the exit and tip position difference of
+    two coordinate vectors (the tip by :func:`dynamics.model.tip_position`)."""
+    tip_position(qa, model, work, tip_a)
+    tip_position(qb, model, work, tip_b)
+    dx = tip_a[0] - tip_b[0]
+    dy = tip_a[1] - tip_b[1]
+    return max(abs(qa[0] - qb[0]), math.sqrt(dx * dx + dy * dy))
+
+
+@numba.njit(cache=True)
+def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
+    r"""The error-controlled substeps (``settings[SET_TIME_TOL] = tol > 0``).
+
+    The env step is covered by *pairs* of Gauss substeps ``h = H/2``. Each pair is compared
+    with one Gauss step of ``H`` from the same point (step doubling): for a method of order 4
+    the pair's local error is ``(y_pair - y_H) / 15`` to leading order. The pair is accepted
+    when that estimate of the exit and tip position error,
+    ``max(|dl_in|, |d tip|) / 15``, is at most ``0.02 tol H`` (an error per unit time, with the
+    safety factor ``_TOL_SAFETY = 0.02``: the global error of runs of tens of T0 then stays
+    below ``tol``, measured in docs/dynamics.md), and the next ``H`` is
+    ``0.9 H (0.02 tol H / est)^{1/4}`` (clipped to [0.2, 4] H), rounded so that the pairs
+    land on the end of the env step. A rejected pair is retried with the smaller ``H`` from the
+    same formula (a failed Newton solve halves ``H``). The first trial is
+    ``H = min(dt, 2 sigma L^2)``: from the state alone, so that a step is a pure function of its
+    inputs. Newton's tolerance is ``min(newton_tol, tol / 100)``. The accepted pair's result
+    (not the extrapolated one) is kept: the scheme is the Gauss method, order 4.
+    ``work[INFO_ERROR_ESTIMATE]`` is the sum of the accepted pairs' estimates [lbar];
+    ``INFO_SUBSTEPS`` counts accepted substeps (two per pair); ``INFO_HALVINGS`` rejected
+    pairs. When ``H/2`` reaches ``dt / max_substeps`` the pair is accepted whatever its
+    estimate (the estimate, reported, then exceeds ``tol H``).
+    """
+    n = state.shape[0] // 2
+    N = n - 1
+    G = model.xi.shape[0]
+    k = params[0]
+    lhat = params[1]
+    c = params[2]
+    st = model.settings
+    sigma = st[SET_SUBSTEP_SCALE]
+    lmin = st[SET_MIN_OUTSIDE]
+    tol_t = st[SET_TIME_TOL]
+    tol = min(st[SET_NEWTON_TOL], 0.01 * tol_t)
+    max_newton = int(st[SET_MAX_NEWTON])
+    max_sub = int(st[SET_MAX_SUBSTEPS])
+    track = st[SET_TRACK_POWER] != 0.0
+
+    # ---- work layout
+    base = 8 + _NODE_ROWS * G + 2 * N * G
+    m2 = 2 * n
+    M0 = work[base:base + n * n].reshape((n, n))
+    base += n * n
+    K0 = work[base:base + n * n].reshape((n, n))
+    base += n * n
+    E = work[base:base + m2 * m2].reshape((m2, m2))
+    base += m2 * m2
+    EH = work[base:base + m2 * m2].reshape((m2, m2))
+    base += m2 * m2
+    piv = work[base:base + m2]
+    base += m2
+    pivH = work[base:base + m2]
+    base += m2
+    q0 = work[base:base + n]
+    u0 = work[base + n:base + 2 * n]
+    base += 2 * n
+    Q = work[base:base + m2].reshape((2, n))
+    base += m2
+    U = work[base:base + m2].reshape((2, n))
+    base += m2
+    Z = work[base:base + m2].reshape((2, n))
+    base += m2
+    ZH = work[base:base + m2].reshape((2, n))
+    base += m2
+    F = work[base:base + m2]
+    base += m2
+    backup = work[base:base + m2]
+    base += m2
+    qm = work[base:base + n]
+    base += n
+    q1 = work[base:base + n]
+    u1 = work[base + n:base + 2 * n]
+    base += 2 * n
+    qH = work[base:base + n]
+    uH = work[base + n:base + 2 * n]
+    base += 2 * n
+    qp = work[base:base + n]
+    up = work[base + n:base + 2 * n]
+    base += 2 * n
+    qs = work[base:base + m2]
+    base += m2
+    tip = work[base:base + 2]
+    tip_b = work[base + 2:base + 4]
+    en = work[base + 4:base + 8]
+
+    for i in range(n):
+        q0[i] = state[i]
+        u0[i] = state[n + i]
+        backup[i] = state[i]
+        backup[n + i] = state[n + i]
+
+    pmax = max(abs(p0), abs(p1)) * k
+    escale = 1.0 + k * (1.0 + lhat) ** 2 + pmax * (2.0 + lhat)
+    H_min = 2.0 * dt / max_sub
+
+    t = 0.0
+    L = 1.0 - q0[0]
+    npairs = int(math.ceil(dt / (2.0 * sigma * L * L) - 1e-12))
+    npairs = min(max(npairs, 1), max_sub // 2 + 1)
+    H = dt / npairs
+    L_ref = L
+    need_jac = True
+    have_pred = False
+    n_rej = 0
+    n_sub = 0
+    n_newton = 0
+    n_jac = 0
+    power = 0.0
+    err_sum = 0.0
+    while npairs > 0:
+        h = 0.5 * H
+        if need_jac:
+            tm = (t + 0.5 * H) / dt
+            _midpoint_matrices(q0, u0, H, k * (p0 + (p1 - p0) * tm),
+                               alpha0 + (alpha1 - alpha0) * tm, params, model, work, M0, K0,
+                               qm)
+            ok = _factor_newton(M0, K0, H, c, EH, pivH) and _factor_newton(M0, K0, h, c, E,
+                                                                            piv)
+            n_jac += 1
+            need_jac = False
+            L_ref = 1.0 - q0[0]
+            if not ok:
+                _restore(state, backup)
+                _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+                return STATUS_SOLVE_FAILED
+            if n_jac == 1 and not _energy_ok(u0, M0, escale, st[SET_ENERGY_LIMIT]):
+                _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+                return STATUS_DIVERGED
+        if not have_pred:
+            for i in range(n):
+                ZH[0, i] = 0.0
+                ZH[1, i] = 0.0
+        # ---- one step of H (the comparison)
+        convH, it0 = _gauss_solve(q0, u0, H, t, dt, p0, p1, alpha0, alpha1, params, model,
+                                  work, EH, pivH, Q, U, ZH, F, lmin, tol, max_newton)
+        n_newton += it0
+        if convH:
+            _gauss_point(q0, u0, H, ZH, qH, uH)
+            # predictor of the first half: the line of ZH at c_i / 2
+            for i in range(n):
+                s = (ZH[1, i] - ZH[0, i]) / (_C2 - _C1)
+                Z[0, i] = ZH[0, i] + (0.5 * _C1 - _C1) * s
+                Z[1, i] = ZH[0, i] + (0.5 * _C2 - _C1) * s
+        else:
+            for i in range(n):
+                Z[0, i] = 0.0
+                Z[1, i] = 0.0
+        # ---- two steps of H / 2 (the result)
+        conv = convH
+        iters = it0
+        pw = 0.0
+        for i in range(n):
+            qp[i] = q0[i]
+            up[i] = u0[i]
+        for half in range(2):
+            if not conv:
+                break
+            conv, it1 = _gauss_solve(qp, up, h, t + half * h, dt, p0, p1, alpha0, alpha1,
+                                     params, model, work, E, piv, Q, U, Z, F, lmin, tol,
+                                     max_newton)
+            n_newton += it1
+            iters = max(iters, it1)
+            if not conv:
+                break
+            if track:
+                pw += _substep_power(qp, up, h, t + half * h, dt, p0, p1, alpha0, alpha1,
+                                     params, model, work, Z, qs, tip, en)
+            _gauss_point(qp, up, h, Z, q1, u1)
+            for i in range(n):
+                qp[i] = q1[i]
+                up[i] = u1[i]
+            _extrapolate(Z, 1.0)
+        remaining = dt - t
+        if not conv:
+            # a failed solve: halve H
+            if H > H_min:
+                n_rej += 1
+                npairs = int(math.ceil(remaining / max(0.5 * H, H_min) - 1e-12))
+                H = remaining / npairs
+                need_jac = True
+                have_pred = False
+                continue
+            _restore(state, backup)
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            return STATUS_SOLVE_FAILED
+        est = _position_difference(qp, qH, model, work, tip, tip_b) / 15.0
+        if not math.isfinite(est):
+            est = 1e300
+        bound = _TOL_SAFETY * tol_t * H
+        fac = 4.0
+        if est > 0.0:
+            fac = min(4.0, max(0.2, 0.9 * (bound / est) ** 0.25))
+        if est > bound and H > H_min:
+            # ---- reject: retry from the same point with a smaller H
+            n_rej += 1
+            npairs = int(math.ceil(remaining / max(fac * H, H_min) - 1e-12))
+            H = remaining / npairs
+            need_jac = True
+            have_pred = False
+            continue
+        # ---- accept the pair
+        for i in range(n):
+            q0[i] = qp[i]
+            u0[i] = up[i]
+        power += pw
+        err_sum += est
+        n_sub += 2
+        npairs -= 1
+        if npairs == 0:
+            t = dt
+        else:
+            t += H
+        status = _point_status(q0, u0, lhat, lmin)
+        if status == STATUS_DIVERGED:
+            _restore(state, backup)
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            return status
+        if status != STATUS_OK or npairs == 0:
+            _store(state, q0, u0)
+            _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
+            work[INFO_ERROR_ESTIMATE] = err_sum
+            work[INFO_POWER_WORK] = power
+            return status
+        # ---- the next H (rounded to land on dt); predictor for its comparison step
+        remaining = dt - t
+        nn = int(math.ceil(remaining / max(fac * H, H_min) - 1e-12))
+        nn = max(nn, 1)
+        H_new = H
+        if nn != npairs:
+            H_new = remaining / nn
+            npairs = nn
+            need_jac = True
+        # Z holds the last half step's stage line evaluated at 1 + c_i (units of h, from the
+        # half step's start); the new comparison step's stages lie at 1 + c_i H_new / h
+        r = H_new / h
+        for i in range(n):
+            s = (Z[1, i] - Z[0, i]) / (_C2 - _C1)
+            ZH[0, i] = Z[0, i] + (r * _C1 - _C1) * s
+            ZH[1, i] = Z[0, i] + (r * _C2 - _C1) * s
+        have_pred = True
+        H = H_new
+        L = 1.0 - q0[0]
         if iters >= 5 or L < 0.8 * L_ref:
             need_jac = True
     return STATUS_OK
@@ -488,6 +893,28 @@ def advance(state, p0: float, p1: float, alpha0: float, alpha1: float, params, d
     if work is None:
         work = _m.make_work(model)
     return int(step_rod(state, p0, p1, alpha0, alpha1, prm, dt, model, work))
+
+
+@numba.njit(cache=True)
+def rollout_diagnostics(state, controls, params, dt, model, work, states_out, info_out):
+    """As :func:`rollout`, but ``info_out`` (K, 8) receives ``work[:8]`` (the ``INFO_*``
+    diagnostics) of every step taken. Returns ``(status, steps)``."""
+    K = controls.shape[0]
+    n2 = state.shape[0]
+    for j in range(n2):
+        states_out[0, j] = state[j]
+    for i in range(K):
+        st = step_rod(state, controls[i, 0], controls[i, 1], controls[i, 2], controls[i, 3],
+                      params, dt, model, work)
+        for j in range(8):
+            info_out[i, j] = work[j]
+        if st == STATUS_INVALID_INPUT or st == STATUS_SOLVE_FAILED or st == STATUS_DIVERGED:
+            return st, i
+        for j in range(n2):
+            states_out[i + 1, j] = state[j]
+        if st != STATUS_OK:
+            return st, i + 1
+    return STATUS_OK, K
 
 
 @numba.njit(cache=True)

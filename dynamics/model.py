@@ -136,7 +136,9 @@ SET_MAX_NEWTON = 3        #: Newton iterations per substep before a halving
 SET_MAX_SUBSTEPS = 4      #: cap on substeps per env step (accuracy degrades past it)
 SET_MAX_HALVINGS = 5      #: substep halvings after failed Newton solves
 SET_ENERGY_LIMIT = 6      #: divergence if kinetic energy > this x energy scale
-N_SETTINGS = 7
+SET_TIME_TOL = 7          #: local error control: position error [lbar] per T0; 0 = fixed substeps
+SET_TRACK_POWER = 8       #: 1: accumulate the load's and damping's work on the substeps
+N_SETTINGS = 9
 
 #: Defaults of the settings (see docs/dynamics.md for the measurements behind them).
 DEFAULT_SETTINGS = {
@@ -147,6 +149,8 @@ DEFAULT_SETTINGS = {
     "max_substeps": 20000,
     "max_halvings": 6,
     "energy_limit": 100.0,
+    "time_tol": 0.0,
+    "track_power": False,
 }
 
 #: Number of per-node scratch rows the residual uses.
@@ -219,7 +223,9 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
                max_newton: int = DEFAULT_SETTINGS["max_newton"],
                max_substeps: int = DEFAULT_SETTINGS["max_substeps"],
                max_halvings: int = DEFAULT_SETTINGS["max_halvings"],
-               energy_limit: float = DEFAULT_SETTINGS["energy_limit"]) -> RodModel:
+               energy_limit: float = DEFAULT_SETTINGS["energy_limit"],
+               time_tol: float = DEFAULT_SETTINGS["time_tol"],
+               track_power: bool = DEFAULT_SETTINGS["track_power"]) -> RodModel:
     """Build the discretization tables and integrator settings.
 
     Parameters
@@ -241,6 +247,16 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
     energy_limit : float
         Divergence when the kinetic energy exceeds ``energy_limit`` times the energy scale
         ``1 + k_hat (1 + lhat)^2 + P_hat (2 + lhat)``; > 1.
+    time_tol : float
+        Local error control of the env integrator (:mod:`dynamics.integrators`): the estimated
+        error of the exit position and of the tip position [lbar] per unit time [T0] that each
+        pair of substeps may commit, in [1e-12, 1e-1]; ``0`` (the default) keeps the fixed
+        substeps ``h <= substep_scale (1 - l_in)^2`` of the old integrator. With control on,
+        ``substep_scale`` sets only the first trial substep of each env step.
+    track_power : bool
+        Accumulate, on the integrator's own substeps (Gauss quadrature on its stages), the work
+        done on the rod by the time-varying load and by damping (``work[INFO_POWER_WORK]``),
+        for the power balance of :func:`dynamics.simulation.simulate`.
     """
     N = check_int("n_modes", n_modes, 1, MAX_MODES)
     G = default_quadrature(N) if n_quad is None else check_int("n_quad", n_quad, N + 1, 160)
@@ -254,6 +270,14 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
     settings[SET_MAX_SUBSTEPS] = check_int("max_substeps", max_substeps, 1, 10**7)
     settings[SET_MAX_HALVINGS] = check_int("max_halvings", max_halvings, 0, 30)
     settings[SET_ENERGY_LIMIT] = check_real("energy_limit", energy_limit, 1.0, low_open=True)
+    time_tol = check_real("time_tol", time_tol, 0.0, 1e-1, unit="lbar/T0")
+    if 0.0 < time_tol < 1e-12:
+        raise ValueError(f"time_tol = {time_tol!r} lbar/T0; allowed: 0 (fixed substeps) or "
+                         "[1e-12, 0.1]")
+    settings[SET_TIME_TOL] = time_tol
+    if not isinstance(track_power, (bool, np.bool_)):
+        raise ValueError(f"track_power = {track_power!r}; allowed: True or False")
+    settings[SET_TRACK_POWER] = 1.0 if track_power else 0.0
     x, w = np.polynomial.legendre.leggauss(G)
     xi = 0.5 * (x + 1.0)
     weights = 0.5 * w
@@ -288,7 +312,7 @@ def _work_size(N, G):
     n = N + 1
     m = 2 * n
     # info(8) + nodes + mode columns (2 N G) + integrator: matrices and vectors
-    return 8 + _NODE_ROWS * G + 2 * N * G + 4 * n * n + m * m + 24 * m + 8 * n + 64
+    return 8 + _NODE_ROWS * G + 2 * N * G + 4 * n * n + 2 * m * m + 40 * m + 8 * n + 64
 
 
 def make_work(model: RodModel, batch: int | None = None) -> np.ndarray:

@@ -37,7 +37,7 @@ from .validation import check_choice, check_int, check_real
 
 __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
            "exit_events",
-           "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE"]
+           "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE", "DEFAULT_TOL"]
 
 #: Status codes of a simulation (the same codes as :data:`dynamics.integrators.STATUS_MESSAGES`).
 STATUS_MESSAGES = {
@@ -49,9 +49,21 @@ STATUS_MESSAGES = {
 }
 _EVENT_KINDS = {1: "fully_inserted", 2: "ejected", 3: "diverged", 4: "solve_failed"}
 
-#: Default number of modes for the env integrator and for the reference.
+#: Default number of modes for the env integrator with fixed substeps (``tol=None``) and for
+#: the reference routes.
 DEFAULT_MODES_ENV = 3
 DEFAULT_MODES_REFERENCE = 12
+#: Default error tolerance of :func:`simulate` [lbar] (exit and tip positions).
+DEFAULT_TOL = 1e-3
+#: Modal selection: the first ``N`` tried, the step, the largest ``N``.
+MODES_START = 4
+MODES_STEP = 2
+MODES_MAX = 16
+#: The modal error may use this fraction of ``tol`` (the rest is left to time stepping).
+MODAL_SHARE = 0.5
+#: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.
+CONVERGED_TOL = 1e-7
+CONVERGED_MODES = 12
 
 
 @dataclass(frozen=True)
@@ -86,21 +98,34 @@ class SimulationResult:
         Kinetic and potential energy [B/lbar]; potential = bending + spring + the dead
         load's potential ``P (x_tip cos alpha - y_tip sin alpha)``.
     energy_drift : float
-        ``max |E(t) - E(0) - W(t)| / max(|E(0)|, E_ref)``, with ``W`` the work of the
-        time-varying load and of the damping integrated by the trapezoidal rule on the output
-        grid and ``E_ref`` the largest of ``|E|`` on the run: zero up to the integrator's
-        error at constant load without damping, and also limited by the trapezoidal rule
-        otherwise.
+        The power-balance error ``max |E(t) - E(0) - W(t)| / max |E|``, with ``W`` the work
+        of the time-varying load and of the damping. ``method="env"``: ``W`` is accumulated
+        on the integrator's own substeps by the Gauss quadrature on its stages (as accurate
+        as the motion), so the drift is the integrator's energy error. ``method="reference"``:
+        ``W`` by the trapezoidal rule on the output grid (also limited by that rule).
     events : tuple of SimulationEvent
     n_modes, method : int, str
     wall_time : float
-        Seconds spent integrating.
+        Seconds spent integrating (with the modal selection: all its runs).
     steps, substeps, newton_sweeps : int
         Env steps, Gauss substeps and Newton sweeps (``method="env"``); right-hand-side
         evaluations in ``newton_sweeps`` for ``method="reference"``.
     success, status, message
         ``status`` as :data:`STATUS_MESSAGES`; ``success`` is False only for divergence or a
         failed integration (events that end a scene are successes).
+    tol : float or None
+        The error tolerance the run was controlled to [lbar] (None: fixed substeps).
+    time_error_estimate : float
+        Sum over the run of the integrator's local estimates of the exit/tip position error
+        [lbar] (step doubling; error-controlled runs only, NaN otherwise).
+    modal_error_estimate : float
+        Largest difference of the exit and tip positions [lbar] between the run at the chosen
+        ``N`` and at ``N - 2`` (the a posteriori estimate of the modal truncation error that
+        chose ``N``; NaN when ``N`` was given).
+    modes_tried : tuple of int
+        The ``N`` run by the modal selection.
+    max_substeps_per_step, rejected_pairs : int
+        Largest number of Gauss substeps in one env step; rejected substep pairs.
     """
 
     t: np.ndarray
@@ -127,6 +152,12 @@ class SimulationResult:
     status: int
     message: str
     params: np.ndarray = field(repr=False, default=None)
+    tol: float | None = None
+    time_error_estimate: float = float("nan")
+    modal_error_estimate: float = float("nan")
+    modes_tried: tuple = ()
+    max_substeps_per_step: int = 0
+    rejected_pairs: int = 0
 
     def final_state(self) -> dict:
         """The last output point as a plain dict (for JSON)."""
@@ -210,9 +241,12 @@ def _energy_drift(t, p, alpha, k_hat, c, d):
     return float(np.abs(E - E[0] - W).max() / ref)
 
 
+_AUTO = object()
+
+
 def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=0.0,
              t_end: float, dt: float = 0.05, n_modes: int | None = None,
-             method: str = "env", n_quad: int | None = None, initial_state=None,
+             method: str = "env", tol=_AUTO, n_quad: int | None = None, initial_state=None,
              breakpoints=(), rtol: float = 1e-11, atol: float = 1e-12,
              ivp_method: str = "DOP853", max_step: float | None = None,
              settings: dict | None = None, progress: bool = False) -> SimulationResult:
@@ -235,10 +269,22 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     t_end : float
         End time [T0], > 0.
     dt : float
-        Env step (``method="env"``) or output interval (``method="reference"``) [T0], > 0.
+        Env step (``method="env"``/``"converged"``) or output interval
+        (``method="reference"``) [T0], > 0.
     n_modes : int, optional
-        ``N`` in [1, 64]; default 3 for "env", 12 for "reference".
-    method : {"env", "reference"}
+        ``N`` in [1, 64]. Default (``method="env"``): chosen by the modal error estimate
+        (``N = 4, 6, ...`` until the exit and tip positions at ``N`` and ``N + 2`` differ by at
+        most ``MODAL_SHARE tol`` over the run, ``N <= 16``; the run at the larger ``N`` is
+        returned), or 3 with fixed substeps (``tol=None``); 12 for the reference routes.
+    method : {"env", "converged", "reference"}
+        ``"env"``: the environments' Gauss integrator (error-controlled by default);
+        ``"converged"``: the same integrator at ``tol = 1e-7`` and ``N = 12`` (the affordable
+        converged reference); ``"reference"``: scipy's ``solve_ivp`` on the same equations.
+    tol : float or None
+        Error tolerance [lbar] of the exit and tip positions, in [1e-9, 0.1]; default 1e-3
+        (``method="env"``). It drives the integrator's local error control (settings
+        ``time_tol``) and the choice of ``N``. ``None``, or a ``substep_scale`` in
+        ``settings``, gives the old fixed substeps ``h <= substep_scale (1 - l_in)^2``.
     n_quad : int, optional
         Gauss nodes ``G`` (default of :func:`dynamics.model.make_model`).
     initial_state : array, optional
@@ -258,9 +304,27 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     damping = check_real("damping", damping, 0.0)
     t_end = check_real("t_end", t_end, 0.0, low_open=True, unit="T0")
     dt = check_real("dt", dt, 0.0, low_open=True, unit="T0")
-    method = check_choice("method", method, ("env", "reference"))
+    method = check_choice("method", method, ("env", "converged", "reference"))
+    settings = dict(settings or {})
+    if method == "converged":
+        if tol is _AUTO or tol is None:
+            tol = CONVERGED_TOL
+        if n_modes is None:
+            n_modes = CONVERGED_MODES
+    elif method == "env":
+        if tol is _AUTO:
+            tol = None if "substep_scale" in settings else DEFAULT_TOL
+    else:
+        tol = None
+    if tol is not None:
+        tol = check_real("tol", tol, 1e-9, 0.1, unit="lbar")
+        if "time_tol" in settings:
+            raise ValueError("give the tolerance as tol, not as settings['time_tol']")
+        settings["time_tol"] = tol
+    select_modes = method == "env" and n_modes is None and tol is not None
     if n_modes is None:
-        n_modes = DEFAULT_MODES_ENV if method == "env" else DEFAULT_MODES_REFERENCE
+        n_modes = (MODES_START if select_modes else
+                   DEFAULT_MODES_ENV if method == "env" else DEFAULT_MODES_REFERENCE)
     n_modes = check_int("n_modes", n_modes, 1, _m.MAX_MODES)
     pf = _control("p", p, 0.0, None, False)
     af = _control("alpha", alpha, 0.0, 0.5 * math.pi, True)
@@ -268,15 +332,38 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     _check_control_value("p", pf(0.0), 0.0, None, False, 0.0)
     _check_control_value("alpha", af(0.0), 0.0, half_pi, True, 0.0)
     bps = sorted(check_real("breakpoint", b, 0.0) for b in breakpoints)
-    model = _m.make_model(n_modes, n_quad, **(settings or {}))
     params = _m.make_params(q, lhat, damping)
-    n = n_modes + 1
-    if initial_state is None:
-        y0 = np.zeros(2 * n)
-    else:
-        y0 = _m.check_state(model, initial_state, lhat).copy()
-    if method == "env":
-        return _simulate_env(model, params, pf, af, y0, t_end, dt, progress)
+    if method in ("env", "converged"):
+        settings["track_power"] = True
+
+        def run(N):
+            model = _m.make_model(N, n_quad, **settings)
+            y0 = _initial(model, initial_state, lhat, N)
+            return _simulate_env(model, params, pf, af, y0, t_end, dt, progress, tol,
+                                 "env" if method == "env" else "converged")
+
+        if not select_modes:
+            return run(n_modes)
+        if initial_state is not None:
+            raise ValueError("the modal selection (n_modes=None with tol) starts from the "
+                             "straight rod; give n_modes with an initial_state")
+        tried = [n_modes]
+        low = run(n_modes)
+        wall = low.wall_time
+        while True:
+            N = tried[-1] + MODES_STEP
+            high = run(N)
+            wall += high.wall_time
+            tried.append(N)
+            est = _position_gap(low, high)
+            if est <= MODAL_SHARE * tol or N + MODES_STEP > MODES_MAX:
+                break
+            low = high
+        # wall_time: all the runs of the selection
+        return _replace(high, modal_error_estimate=est, modes_tried=tuple(tried),
+                        wall_time=wall)
+    model = _m.make_model(n_modes, n_quad, **settings)
+    y0 = _initial(model, initial_state, lhat, n_modes)
     ivp_method = check_choice("ivp_method", ivp_method, ("DOP853", "RK45", "Radau", "BDF",
                                                           "LSODA"))
     rtol = check_real("rtol", rtol, 1e-14, 1e-2)
@@ -287,6 +374,33 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
                                ivp_method, max_step, progress)
 
 
+def _initial(model, initial_state, lhat, N):
+    if initial_state is None:
+        return np.zeros(2 * (N + 1))
+    return _m.check_state(model, initial_state, lhat).copy()
+
+
+def _replace(res, **kw):
+    import dataclasses
+    return dataclasses.replace(res, **kw)
+
+
+def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
+    """Largest difference of the exit and tip positions [lbar] of two runs on the same output
+    grid (over their common times)."""
+    k = min(a.t.size, b.t.size)
+    if a.t.size != b.t.size:      # an event ended one run earlier: compare the common part
+        k -= 1
+    if k <= 0:
+        return float("inf")
+    du = np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k])
+    dl = np.abs(a.l_in[:k] - b.l_in[:k])
+    gap = float(max(du.max(), dl.max()))
+    if a.status != b.status:
+        gap = max(gap, abs(a.t[-1] - b.t[-1]))  # different outcomes: not converged
+    return gap
+
+
 def _grid(t_end, dt):
     n_steps = int(math.ceil(t_end / dt - 1e-9))
     t = np.arange(n_steps + 1) * dt
@@ -295,11 +409,16 @@ def _grid(t_end, dt):
 
 
 def _finish(model, params, t, states, pf, af, status, event_t, method, wall, steps, subs,
-            sweeps):
+            sweeps, work_done=None, extra=None):
     p = np.array([pf(ti) for ti in t], dtype=float)
     alpha = np.array([af(ti) for ti in t], dtype=float)
     d = _derived(model, params, states, p, alpha)
-    drift = _energy_drift(t, p, alpha, params[0], params[2], d)
+    if work_done is None:
+        drift = _energy_drift(t, p, alpha, params[0], params[2], d)
+    else:
+        E = d["kinetic"] + d["potential"]
+        ref = max(np.abs(E).max(), 1e-300)
+        drift = float(np.abs(E - E[0] - work_done[:E.size]).max() / ref) if E.size > 1 else 0.0
     events = ()
     if status != 0:
         kind = _EVENT_KINDS[status]
@@ -310,7 +429,7 @@ def _finish(model, params, t, states, pf, af, status, event_t, method, wall, ste
         kinetic=d["kinetic"], potential=d["potential"], energy_drift=drift, events=events,
         n_modes=model.phi.shape[0], method=method, wall_time=wall, steps=steps,
         substeps=subs, newton_sweeps=sweeps, success=status in (0, 1, 2), status=int(status),
-        message=STATUS_MESSAGES[status], params=params)
+        message=STATUS_MESSAGES[status], params=params, **(extra or {}))
 
 
 def _progress(progress, total, desc):
@@ -320,7 +439,7 @@ def _progress(progress, total, desc):
     return tqdm(total=total, desc=desc, unit="step", leave=False)
 
 
-def _simulate_env(model, params, pf, af, y, t_end, dt, progress):
+def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, method="env"):
     tgrid = _grid(t_end, dt)
     K = tgrid.size
     half_pi = 0.5 * math.pi
@@ -329,29 +448,25 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress):
     controls = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], a[:-1], a[1:]]))
     states = np.empty((K, y.size))
     work = _m.make_work(model)
-    info = np.zeros(3)
+    info = np.zeros((max(K - 1, 1), 8))
     h = tgrid[1] - tgrid[0]
     last_h = tgrid[-1] - tgrid[-2]
     n_main = K - 1 if abs(last_h - h) < 1e-12 * max(h, 1.0) else K - 2
     chunk = max(1, min(n_main, 2000)) if progress else max(n_main, 1)
     bar = _progress(progress and n_main > chunk, K - 1, "simulate")
-    status, done, subs, sweeps = 0, 0, 0, 0
+    status, done = 0, 0
     t0 = time.perf_counter()
     while done < n_main and status == 0:
         m_ = min(chunk, n_main - done)
-        st, k = _ig.rollout(y, controls[done:done + m_], params, h, model, work,
-                            states[done:done + m_ + 1], info)
-        subs += int(info[1])
-        sweeps += int(info[2])
+        st, k = _ig.rollout_diagnostics(y, controls[done:done + m_], params, h, model, work,
+                                        states[done:done + m_ + 1], info[done:done + m_])
         done += k
         status = int(st)
         if bar is not None:
             bar.update(k)
     if status == 0 and n_main < K - 1:       # a shorter last step to land on t_end
-        st, k = _ig.rollout(y, controls[K - 2:K - 1], params, last_h, model, work,
-                            states[K - 2:K], info)
-        subs += int(info[1])
-        sweeps += int(info[2])
+        st, k = _ig.rollout_diagnostics(y, controls[K - 2:K - 1], params, last_h, model, work,
+                                        states[K - 2:K], info[K - 2:K - 1])
         done += k
         status = int(st)
     wall = time.perf_counter() - t0
@@ -359,15 +474,30 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress):
         bar.close()
     if status == _ig.STATUS_INVALID_INPUT:   # pragma: no cover - inputs are validated above
         raise ValueError(_ig.STATUS_MESSAGES[status])
+    # a failed step (divergence, solve failure) was not taken but its diagnostics count
+    steps_info = info[:min(done + 1, info.shape[0])] if status in (3, 4) else info[:done]
     tgrid = tgrid[:done + 1].copy()
     event_t = t_end
     if status in (_ig.STATUS_FULLY_INSERTED, _ig.STATUS_EJECTED):
-        event_t = tgrid[done - 1] + info[0]
+        event_t = tgrid[done - 1] + info[done - 1, _ig.INFO_TIME]
         tgrid[done] = event_t
     elif status != 0:
         event_t = tgrid[done]
-    return _finish(model, params, tgrid, states[:done + 1], pf, af, status, event_t, "env",
-                   wall, done, subs, sweeps)
+    taken = info[:done]
+    work_done = np.concatenate([[0.0], np.cumsum(taken[:, _ig.INFO_POWER_WORK])])
+    subs = int(steps_info[:, _ig.INFO_SUBSTEPS].sum())
+    sweeps = int(steps_info[:, _ig.INFO_NEWTON].sum())
+    extra = {
+        "tol": tol,
+        "time_error_estimate": (float(steps_info[:, _ig.INFO_ERROR_ESTIMATE].sum())
+                                if tol is not None else float("nan")),
+        "max_substeps_per_step": int(steps_info[:, _ig.INFO_SUBSTEPS].max()) if len(steps_info)
+        else 0,
+        "rejected_pairs": int(steps_info[:, _ig.INFO_HALVINGS].sum()) if tol is not None else 0,
+        "modes_tried": (model.phi.shape[0],),
+    }
+    return _finish(model, params, tgrid, states[:done + 1], pf, af, status, event_t, method,
+                   wall, done, subs, sweeps, work_done, extra)
 
 
 def exit_events(lhat: float, min_outside_length: float):
@@ -399,16 +529,19 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
     lmin = model.settings[_m.SET_MIN_OUTSIDE]
     nfev = [0]
 
-    class _Diverged(Exception):
-        pass
+    nan_out = np.full(n2, np.nan)
 
     def rhs(t, y):
+        # A trial state outside the domain (l_in >= 1, non-finite) is not a divergence: the
+        # step that produced it is a trial of solve_ivp (e.g. its first-step guess after a
+        # restart at a breakpoint). NaN makes solve_ivp reject that trial and shrink the step;
+        # a divergence is a non-finite accepted solution or a failed integration.
         nfev[0] += 1
         if not np.all(np.isfinite(y)) or y[0] >= 1.0:
-            raise _Diverged()
+            return nan_out.copy()
         ok = _m.acceleration(y, pf(t) * k_hat, af(t), params, model, work, out)
         if not ok or not np.all(np.isfinite(out)):
-            raise _Diverged()
+            return nan_out.copy()
         return out.copy()
 
     ejected, inserted = exit_events(lhat, lmin)
@@ -427,12 +560,13 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
         sel = tgrid[(tgrid > a) & (tgrid <= b)]
         if sel.size == 0 or sel[-1] != b:
             sel = np.append(sel, b)
-        try:
+        with np.errstate(invalid="ignore", over="ignore"):
             sol = solve_ivp(rhs, (a, b), y, method=ivp_method, t_eval=sel, rtol=rtol,
                             atol=atol, events=(ejected, inserted), **kw)
-        except _Diverged:
+        if not (np.all(np.isfinite(sol.y)) and np.all(np.isfinite(rhs(b, sol.y[:, -1])))
+                if sol.y.size else True):
             status = 3
-            event_t = a
+            event_t = sol.t[-1] if sol.t.size else a
             break
         if sol.t.size:
             ts.append(sol.t)

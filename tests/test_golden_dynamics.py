@@ -78,13 +78,19 @@ def compute():
     return out
 
 
+#: Fields whose definition changed on purpose after the recording (issue 11): energy_drift is
+#: now the true power balance (work accumulated on the integrator's substeps), not the
+#: trapezoid rule on the output grid. Recorded, not compared.
+CHANGED_BY_DESIGN = {"energy_drift"}
+
+
 def test_dynamics_outputs_are_bit_identical_to_the_recorded_ones():
     golden = json.loads(GOLDEN.read_text())
     now = compute()
     for key in ("simulate", "rollout", "static", "linearize"):
         assert len(now[key]) == len(golden[key])
         for i, (a, b) in enumerate(zip(now[key], golden[key])):
-            for field in b:
+            for field in set(b) - CHANGED_BY_DESIGN:
                 assert a[field] == b[field], f"{key}[{i}].{field} differs from the golden value"
 
 

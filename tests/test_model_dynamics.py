@@ -78,12 +78,13 @@ def test_gauss_integrator_converges_to_solve_ivp():
 
 def test_env_integrator_defaults_meet_the_standard_scene_accuracy():
     """The standard scene (c = 0.05, p 0 -> 0.9 over 20 T0, dt = 0.05) at the env
-    integrator's defaults against the converged model (N = 16): tip error <= 1e-3."""
+    integrator's defaults (error control at tol 1e-3, N chosen by the modal estimate) against
+    the converged model (N = 16): tip error <= 1e-3."""
     kw = dict(p=sim.ramp(0.9, 20.0), t_end=20.0, dt=0.05)
     ref = sim.simulate(0.3, ALPHA20, 0.5, 0.05, n_modes=16,
                        settings=dict(substep_scale=0.002, newton_tol=1e-12), **kw)
     env = sim.simulate(0.3, ALPHA20, 0.5, 0.05, **kw)
-    assert env.n_modes == sim.DEFAULT_MODES_ENV
+    assert env.tol == sim.DEFAULT_TOL and env.modes_tried[0] == sim.MODES_START
     tip = max(np.abs(env.u1 - ref.u1).max(), np.abs(env.u2 - ref.u2).max())
     assert tip <= MODEL_ENV_STANDARD_TIP
 
