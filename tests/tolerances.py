@@ -179,3 +179,20 @@ BENCH_SUBSTEP_FACTOR_TWO_HALVINGS = 8.0
 #: without substeps (h = dt), dt 0.05 -> 0.025 on fast_ramp and ejecting (measured 8.4x and
 #: 7.9x).
 BENCH_DT_FACTOR_LAST_HALVING = 4.0
+
+# --- error-controlled dynamics (issue 11) -------------------------------------------------
+#: measured error <= this x tol at tol = 1e-2, 1e-3, 1e-4 on each scene kind (the issue's 3x)
+ERRCTL_PROPORTIONALITY = 3.0
+#: order test: halving the substep with every mode resolved divides the error by 16 for the
+#: fourth-order Gauss method; accepted band (measured 15.95, 15.99, 16.00; A_12 changed by 1e-4
+#: gives 15.9, 4.4, 1.24: the band fails it by 2.7x and 9.7x)
+ERRCTL_ORDER_RATIO_LOW = 12.0
+ERRCTL_ORDER_RATIO_HIGH = 20.0
+#: the temporal references (N fixed, tol 1e-9) agree with tol 1e-10 to this [lbar]
+ERRCTL_REFERENCE_SELF = 1e-6
+#: undamped constant load, 200 T0 at the defaults: energy spread / peak kinetic energy
+ERRCTL_ENERGY_SPREAD = 1e-4
+#: energy_drift (power balance on the substeps) of error-controlled runs after ramps
+ERRCTL_POWER_BALANCE = 1e-5
+#: method="converged" against solve_ivp (DOP853, rtol 1e-11) on short windows [lbar]
+ERRCTL_CONVERGED_VS_IVP = 1e-6

@@ -1,0 +1,115 @@
+"""Speed against error of the error-controlled env integrator (issue 11).
+
+    python -m benchmarks.error_control [--quick]
+
+Prints, for each hard scene kind, the exit/tip error [lbar] against the converged route
+(``simulate(method="converged")``: the same Gauss integrator at tol 1e-7, N = 12) and the cost
+(microseconds of integration per 0.05 T0 env step, one core) of:
+- the new defaults (``simulate(...)``: tol 1e-3, N chosen by the modal estimate; the cost
+  includes every run of the N selection),
+- tol 1e-2 and 1e-4 (N chosen the same way),
+- the old fixed defaults (N = 3 and N = 4, substeps h <= 0.3 L^2).
+Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 and 6
+and, in the same run, at the old fixed substeps. Timings: best of 3 repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+A20 = math.radians(20.0)
+ALPHA_MAX_03 = math.radians(26.79)
+
+#: (name, q, alpha, lhat, c, p(t) as (p_final, ramp_time), t_end)
+SCENES = [
+    ("step_at_rest", 0.3, A20, 0.5, 0.0, (0.3, 0.0), 3.0),
+    ("step_heavy_damping_lhat0.05", 0.5, math.radians(10.0), 0.05, 0.5, (0.3, 0.0), 3.0),
+    ("ramp_to_0.98_insertion_+1T0", 0.3, A20, 0.5, 0.0, (0.98 / math.cos(A20), 3.0), 4.0),
+    ("ramp_0.98_alpha_max_lhat2", 0.3, 0.98 * ALPHA_MAX_03, 2.0, 0.0, (0.9, 3.0), 4.0),
+    ("ejecting", 0.5, math.radians(10.0), 0.05, 0.5, (0.5, 0.0), 4.0),
+]
+
+
+def _gap(a, b):
+    k = min(a.t.size, b.t.size) - (1 if (a.t.size != b.t.size or a.status or b.status) else 0)
+    return float(max(np.abs(a.l_in[:k] - b.l_in[:k]).max(),
+                     np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k]).max()))
+
+
+def _best(fn, repeats):
+    best = None
+    for _ in range(repeats):
+        r = fn()
+        if best is None or r.wall_time < best.wall_time:
+            best = r
+    return best
+
+
+def scene_table(repeats=3):
+    from dynamics.simulation import ramp, simulate
+
+    rows = []
+    for name, q, a, lh, c, (pf, tr), T in SCENES:
+        kw = dict(p=ramp(pf, tr), t_end=T, dt=0.05, breakpoints=(tr,) if tr else ())
+        ref = simulate(q, a, lh, c, method="converged", **kw)
+        kw.pop("breakpoints")
+        runs = [("default tol 1e-3", dict())]
+        runs += [(f"tol {t:g}", dict(tol=t)) for t in (1e-2, 1e-4)]
+        runs += [(f"old fixed N={N} s=0.3", dict(n_modes=N, settings={"substep_scale": 0.3}))
+                 for N in (3, 4)]
+        for label, extra in runs:
+            r = _best(lambda: simulate(q, a, lh, c, **kw, **extra), repeats)
+            rows.append((name, label, r.n_modes, _gap(r, ref), r.wall_time / max(r.steps, 1) * 1e6,
+                         r.substeps / max(r.steps, 1)))
+    return rows
+
+
+def standard_scene_speed(repeats=5):
+    from dynamics import integrators as ig
+    from dynamics import model as m
+
+    dt, T = 0.05, 20.0
+    K = int(round(T / dt))
+    t = np.arange(K + 1) * dt
+    p = 0.9 * np.minimum(t / 20.0, 1.0)
+    ctrl = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], np.full(K, A20), np.full(K, A20)]))
+    prm = m.make_params(0.3, 0.5, 0.05)
+    out = []
+    for label, N, kw in [("tol 1e-3, N=4", 4, dict(time_tol=1e-3)),
+                         ("tol 1e-3, N=6", 6, dict(time_tol=1e-3)),
+                         ("old fixed s=0.3, N=4", 4, dict())]:
+        mod = m.make_model(N, **kw)
+        work = m.make_work(mod)
+        S = np.zeros((K + 1, m.state_size(N)))
+        info = np.zeros(3)
+        best = 1e300
+        for _ in range(repeats):
+            st = np.zeros(m.state_size(N))
+            t0 = time.perf_counter()
+            ig.rollout(st, ctrl, prm, dt, mod, work, S, info)
+            best = min(best, time.perf_counter() - t0)
+        out.append((label, K / best, info[1] / K))
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one repeat")
+    args = ap.parse_args(argv)
+    reps = 1 if args.quick else 3
+    print("standard scene (q 0.3, alpha 20 deg, lhat 0.5, c 0.05, ramp 0 -> 0.9 over 20 T0, "
+          "dt 0.05), single rod:")
+    for label, sps, subs in standard_scene_speed(2 if args.quick else 5):
+        print(f"  {label:24s} {sps:10.0f} env steps/s   {subs:5.2f} substeps/step")
+    print("\nscene                          run                     N   error[lbar]  us/step  "
+          "substeps/step")
+    for name, label, N, err, us, subs in scene_table(reps):
+        print(f"{name:30s} {label:22s} {N:3d}   {err:9.2e}  {us:8.1f}  {subs:8.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,204 @@
+"""Error-controlled env integrator (issue 11): order, tolerance proportionality on the scene
+kinds, batch = single, determinism, power balance, the converged route, the CLI fields."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from dynamics import integrators as ig
+from dynamics import model as m
+from dynamics import simulation as sim
+from tests.tolerances import (ERRCTL_CONVERGED_VS_IVP, ERRCTL_ORDER_RATIO_HIGH,
+                              ERRCTL_ORDER_RATIO_LOW, ERRCTL_POWER_BALANCE,
+                              ERRCTL_PROPORTIONALITY, ERRCTL_REFERENCE_SELF)
+
+A20 = math.radians(20.0)
+
+
+def _rollout(N, prm, p, alpha, dt, T, **settings):
+    """Positions (exit, tip) at every env step of a rollout from rest; controls: arrays."""
+    mod = m.make_model(N, **settings)
+    K = int(round(T / dt))
+    st = np.zeros(m.state_size(N))
+    work = m.make_work(mod)
+    ctrl = np.ascontiguousarray(np.column_stack([p[:K], p[1:K + 1], alpha[:K], alpha[1:K + 1]]))
+    S = np.zeros((K + 1, st.size))
+    info = np.zeros((K, 8))
+    status, k = ig.rollout_diagnostics(st, ctrl, prm, dt, mod, work, S, info)
+    pos = np.empty((k + 1, 3))
+    tip = np.empty(2)
+    for i in range(k + 1):
+        m.tip_position(S[i], mod, work, tip)
+        pos[i] = (S[i, 0], tip[0], tip[1])
+    return pos, int(status), info[:k]
+
+
+def _gap(a, b, event=False):
+    """Largest exit/tip distance over the common env steps (an event's last row is the state
+    where the event happened, at a time inside the step that depends on the substeps: left
+    out)."""
+    k = min(len(a), len(b)) - (1 if (len(a) != len(b) or event) else 0)
+    return max(np.abs(a[:k, 0] - b[:k, 0]).max(), np.hypot(*(a[:k, 1:] - b[:k, 1:]).T).max())
+
+
+# scene kinds (N = 4; dt = 0.05): (q, alpha, lhat, c, p(t), T)
+def _ramp(pf, tr, T, dt=0.05):
+    t = np.arange(int(round(T / dt)) + 1) * dt
+    return pf * np.minimum(t / tr, 1.0) if tr > 0 else np.full(t.size, pf)
+
+
+ALPHA_MAX_03 = math.radians(26.79)
+SCENES = {
+    "step_at_rest": (0.3, A20, 0.5, 0.0, _ramp(0.3, 0.0, 2.0), 2.0),
+    "step_heavy_damping_short_inside": (0.5, math.radians(10.0), 0.05, 0.5, _ramp(0.3, 0.0, 2.0),
+                                        2.0),
+    "ramp_to_0.98_insertion_then_ring": (0.3, A20, 0.5, 0.0,
+                                         _ramp(0.98 / math.cos(A20), 3.0, 4.0), 4.0),
+    "ramp_at_0.98_alpha_max_long_inside": (0.3, 0.98 * ALPHA_MAX_03, 2.0, 0.0,
+                                           _ramp(0.9, 3.0, 4.0), 4.0),
+    "ejecting": (0.5, math.radians(10.0), 0.05, 0.5, _ramp(0.5, 0.0, 4.0), 4.0),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_error_is_proportional_to_tol_on_each_scene_kind(name):
+    """At tol = 1e-2, 1e-3, 1e-4 the exit and tip errors (N = 4, against the same model at
+    tol = 1e-9, itself checked against 1e-10 on the step load) are at most 3 tol."""
+    q, a, lh, c, p, T = SCENES[name]
+    prm = m.make_params(q, lh, c)
+    alpha = np.full(p.size, a)
+    ref, s_ref, _ = _rollout(4, prm, p, alpha, 0.05, T, time_tol=1e-9)
+    if name == "ejecting":
+        assert s_ref == ig.STATUS_EJECTED
+    for tol in (1e-2, 1e-3, 1e-4):
+        pos, s, _ = _rollout(4, prm, p, alpha, 0.05, T, time_tol=tol)
+        assert s == s_ref
+        err = _gap(pos, ref, event=s_ref != 0)
+        assert err <= ERRCTL_PROPORTIONALITY * tol, (name, tol, err)
+
+
+def test_the_temporal_reference_is_converged():
+    q, a, lh, c, p, T = SCENES["step_at_rest"]
+    prm = m.make_params(q, lh, c)
+    alpha = np.full(p.size, a)
+    r9, _, _ = _rollout(4, prm, p[:21], alpha[:21], 0.05, 1.0, time_tol=1e-9)
+    r10, _, _ = _rollout(4, prm, p[:21], alpha[:21], 0.05, 1.0, time_tol=1e-10)
+    assert _gap(r9, r10) <= ERRCTL_REFERENCE_SELF
+
+
+def _order_errors(coef_dt=(0.004, 0.002, 0.001, 0.0005)):
+    """Fixed substeps h = dt (one per env step), N = 2, a free vibration about the static
+    state at p = 0.3 (every mode resolved: h omega_max <= 0.16), at t = 1 T0 against h/16.
+    Steps this small make the fourth-order error small enough that a broken order condition
+    shows (A_12 of the Gauss tableau changed by 1e-4 gives the ratios 15.9, 4.4, 1.24; the
+    true method 15.95, 15.99, 16.00)."""
+    N = 2
+    mod = m.make_model(N)
+    prm = m.make_params(0.3, 0.5, 0.0)
+    eq = m.solve_static(mod, prm, 0.3, A20)
+    y0 = eq.state.copy()
+    y0[1] += 0.05
+    y0[2] -= 0.02
+    finals = {}
+    for dt in coef_dt + (coef_dt[-1] / 16,):
+        model = m.make_model(N, substep_scale=100.0, newton_tol=1e-14, max_newton=50)
+        st = y0.copy()
+        work = m.make_work(model)
+        K = int(round(1.0 / dt))
+        for _ in range(K):
+            assert ig.step_rod(st, 0.3, 0.3, A20, A20, prm, dt, model, work) == 0
+        finals[dt] = st.copy()
+    ref = finals[coef_dt[-1] / 16]
+    return [np.abs(finals[dt][:N + 1] - ref[:N + 1]).max() for dt in coef_dt]
+
+
+def test_gauss_integrator_is_fourth_order():
+    """Halving the step divides the position error by ~16 (three halvings measured)."""
+    e = _order_errors()
+    for a, b in zip(e[:-1], e[1:]):
+        assert ERRCTL_ORDER_RATIO_LOW <= a / b <= ERRCTL_ORDER_RATIO_HIGH, e
+
+
+def test_batch_equals_single_and_is_deterministic():
+    """The error-controlled kernel gives bit-identical results for one rod and in a batch,
+    and the same substeps on a repeated call from the same state (no hidden memory)."""
+    N = 4
+    mod = m.make_model(N, time_tol=1e-3)
+    B = 3
+    prms = np.array([m.make_params(0.3, 0.5, 0.0), m.make_params(0.5, 0.05, 0.5),
+                     m.make_params(0.3, 2.0, 0.05)])
+    states = np.zeros((B, m.state_size(N)))
+    controls = np.array([[0.3, 0.3, A20, A20], [0.2, 0.4, 0.1, 0.2], [0.9, 0.9, 0.4, 0.4]])
+    single = states.copy()
+    wb = m.make_work(mod, B)
+    ws = m.make_work(mod)
+    out = np.zeros(B, dtype=np.int64)
+    for _ in range(10):
+        ig.step_batch(states, controls, prms, 0.05, out, mod, wb)
+        for b in range(B):
+            ig.step_rod(single[b], *controls[b], prms[b], 0.05, mod, ws)
+    assert np.array_equal(states, single)
+    s1 = single[0].copy()
+    s2 = single[0].copy()
+    ig.step_rod(s1, 0.3, 0.3, A20, A20, prms[0], 0.05, mod, ws)
+    n1 = ws[ig.INFO_SUBSTEPS]
+    ig.step_rod(s2, 0.3, 0.3, A20, A20, prms[0], 0.05, mod, m.make_work(mod))
+    assert np.array_equal(s1, s2) and n1 == ws[ig.INFO_SUBSTEPS]
+
+
+@pytest.mark.parametrize("damping, turning", [(0.0, False), (0.05, True)])
+def test_energy_drift_is_the_power_balance(damping, turning):
+    """After a ramp (and with damping and a turning load) E(t) - E(0) - W(t), with W on the
+    integrator's substeps, stays at the integrator's error: <= 1e-5 of max |E|."""
+    alpha = (lambda t: 0.2 + 0.1 * min(t / 2.0, 1.0)) if turning else A20
+    r = sim.simulate(0.3, alpha, 0.5, damping, p=sim.ramp(0.6, 2.0), t_end=3.0, n_modes=4)
+    assert r.status == 0 and r.tol == sim.DEFAULT_TOL
+    assert r.energy_drift <= ERRCTL_POWER_BALANCE
+
+
+def test_converged_route_matches_solve_ivp_on_a_short_window():
+    """method="converged" (Gauss, tol 1e-7) against DOP853 (rtol 1e-11) on 0.5 T0 of a step
+    load, N = 6 (the check of the reference route on a short window)."""
+    kw = dict(p=0.3, t_end=0.5, n_modes=6)
+    a = sim.simulate(0.3, A20, 0.5, 0.0, method="converged", **kw)
+    b = sim.simulate(0.3, A20, 0.5, 0.0, method="reference", **kw)
+    for name in ("l_in", "u1", "u2"):
+        assert np.abs(getattr(a, name) - getattr(b, name)).max() <= ERRCTL_CONVERGED_VS_IVP
+
+
+def test_simulate_defaults_choose_n_and_report_estimates():
+    r = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5)
+    assert r.tol == 1e-3 and r.modes_tried[0] == sim.MODES_START
+    assert r.n_modes == r.modes_tried[-1]
+    assert r.modal_error_estimate <= sim.MODAL_SHARE * r.tol
+    assert 0.0 <= r.time_error_estimate < r.tol
+    fixed = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5,
+                         settings={"substep_scale": 0.3})
+    assert fixed.tol is None and fixed.n_modes == sim.DEFAULT_MODES_ENV
+    with pytest.raises(ValueError, match="tol"):
+        sim.simulate(0.3, A20, p=0.3, t_end=1.0, tol=0.5)
+    with pytest.raises(ValueError, match="time_tol"):
+        m.make_model(4, time_tol=1e-13)
+
+
+def test_cli_tol_and_json_fields(tmp_path, capsys):
+    from rodsleeve_cli import main
+
+    out = tmp_path / "t.csv"
+    rc = main(["simulate", "--q", "0.3", "--alpha-deg", "20", "--p-final", "0.3",
+               "--ramp-time", "1", "--t-end", "1", "--tol", "1e-2", "--modes", "4",
+               "--out", str(out), "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["tol"] == 1e-2 and d["modes"] == 4 and d["substeps"] >= d["steps"]
+    for key in ("time_error_estimate", "max_substeps_per_step", "rejected_pairs"):
+        assert key in d
+    rc = main(["simulate", "--q", "0.3", "--alpha-deg", "20", "--p-final", "0.3",
+               "--ramp-time", "1", "--t-end", "1", "--tol", "1e-2", "--substep-scale", "0.3",
+               "--out", str(out)])
+    assert rc == 2
