@@ -57,7 +57,7 @@ def add_simulate_parser(subparsers) -> None:
     p.add_argument("--t-end", required=True, metavar="T", help="end time [T0] > 0")
     p.add_argument("--modes", default=None, metavar="N",
                    help="number of rotation modes N in [1, 64] (default for env: chosen by "
-                   "the modal error estimate, N = 4, 6, ... <= 16; 12 for converged and "
+                   "the modal error estimate, N = 4, 6, ... <= 12; 12 for converged and "
                    "reference)")
     p.add_argument("--tol", default=None, metavar="TOL",
                    help="error tolerance [lbar] of the exit and tip positions, in [1e-9, 0.1] "

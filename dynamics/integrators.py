@@ -61,6 +61,7 @@ Diagnostics of the last step are in ``work[:8]``: ``INFO_TIME`` (time advanced),
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numba
 import numpy as np
@@ -73,18 +74,30 @@ from .model import (N_PARAMS, N_SETTINGS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SE
 from .validation import check_real
 
 __all__ = [
-    "step_rod", "step_batch", "rollout", "rollout_diagnostics", "advance", "STATUS_MESSAGES", "STATUS_OK",
+    "Status", "step_rod", "step_batch", "rollout", "rollout_diagnostics", "advance", "STATUS_MESSAGES", "STATUS_OK",
     "STATUS_FULLY_INSERTED", "STATUS_EJECTED", "STATUS_DIVERGED", "STATUS_SOLVE_FAILED",
     "STATUS_INVALID_INPUT", "INFO_TIME", "INFO_SUBSTEPS", "INFO_NEWTON", "INFO_HALVINGS",
     "INFO_JACOBIANS", "INFO_SUBSTEP", "INFO_ERROR_ESTIMATE", "INFO_POWER_WORK", "status_message",
 ]
 
-STATUS_OK = 0
-STATUS_FULLY_INSERTED = 1
-STATUS_EJECTED = 2
-STATUS_DIVERGED = 3
-STATUS_SOLVE_FAILED = 4
-STATUS_INVALID_INPUT = 5
+class Status(IntEnum):
+    """Status codes of :func:`step_rod` (one declaration; the ``STATUS_*`` integers below
+    are its values, for the numba kernels and for callers that compare statuses)."""
+
+    OK = 0
+    FULLY_INSERTED = 1
+    EJECTED = 2
+    DIVERGED = 3
+    SOLVE_FAILED = 4
+    INVALID_INPUT = 5
+
+
+STATUS_OK = int(Status.OK)
+STATUS_FULLY_INSERTED = int(Status.FULLY_INSERTED)
+STATUS_EJECTED = int(Status.EJECTED)
+STATUS_DIVERGED = int(Status.DIVERGED)
+STATUS_SOLVE_FAILED = int(Status.SOLVE_FAILED)
+STATUS_INVALID_INPUT = int(Status.INVALID_INPUT)
 
 #: Messages of the status codes (as scipy's solve_ivp).
 STATUS_MESSAGES = {

@@ -122,36 +122,42 @@ MAX_MODES = 64
 #: Frequency unit ``Omega = 2 pi / T0``: ``omega^2 / Omega^2 = omega^2 / (2 pi)^2``.
 OMEGA_UNIT = 2.0 * math.pi
 
-# parameter vector layout
-PARAM_SPRING = 0          #: ``k_hat = k lbar^3 / B``
-PARAM_INSIDE_LENGTH = 1   #: ``lhat / lbar``
-PARAM_DAMPING = 2         #: ``c`` in ``sqrt(gamma B) / lbar^2``
-N_PARAMS = 3
+# ---- packed layouts, each declared once: an ordered list from which the index constants
+# (PARAM_*, SET_*) are generated at import (tests/test_model_layout.py checks that the kernels
+# see these values). Add a field by adding one row.
 
-# settings vector layout (RodModel.settings)
-SET_SUBSTEP_SCALE = 0     #: ``sigma``: substep ``h <= sigma (1 - l_in)^2`` [T0]
-SET_MIN_OUTSIDE = 1       #: full-insertion event when ``1 - l_in <= this``
-SET_NEWTON_TOL = 2        #: Newton stops when ``h^2 |dz|_inf <= tol h`` [lbar/T0, rad/T0]
-SET_MAX_NEWTON = 3        #: Newton iterations per substep before a halving
-SET_MAX_SUBSTEPS = 4      #: cap on substeps per env step (accuracy degrades past it)
-SET_MAX_HALVINGS = 5      #: substep halvings after failed Newton solves
-SET_ENERGY_LIMIT = 6      #: divergence if kinetic energy > this x energy scale
-SET_TIME_TOL = 7          #: local error control: position error [lbar] per T0; 0 = fixed substeps
-SET_TRACK_POWER = 8       #: 1: accumulate the load's and damping's work on the substeps
-N_SETTINGS = 9
+#: The per-rod parameter vector: (index constant suffix, meaning).
+PARAMS_LAYOUT = (
+    ("SPRING", "k_hat = k lbar^3 / B"),
+    ("INSIDE_LENGTH", "lhat / lbar"),
+    ("DAMPING", "c in sqrt(gamma B) / lbar^2"),
+)
+#: The settings vector (``RodModel.settings``): (index constant suffix, :func:`make_model`
+#: keyword, default, meaning). The defaults: see docs/dynamics.md for the measurements.
+SETTINGS_LAYOUT = (
+    ("SUBSTEP_SCALE", "substep_scale", 0.3,
+     "sigma: fixed substep h <= sigma (1 - l_in)^2 [T0]; first trial with error control"),
+    ("MIN_OUTSIDE", "min_outside_length", 0.01, "full-insertion event when 1 - l_in <= this"),
+    ("NEWTON_TOL", "newton_tol", 2e-5,
+     "Newton stops when h^2 |dz|_inf <= tol h [lbar/T0, rad/T0]"),
+    ("MAX_NEWTON", "max_newton", 10, "Newton iterations per substep before a halving"),
+    ("MAX_SUBSTEPS", "max_substeps", 20000,
+     "cap on substeps per env step (accuracy degrades past it)"),
+    ("MAX_HALVINGS", "max_halvings", 6, "substep halvings after failed Newton solves"),
+    ("ENERGY_LIMIT", "energy_limit", 100.0,
+     "divergence if kinetic energy > this x energy scale"),
+    ("TIME_TOL", "time_tol", 0.0,
+     "local error control: exit/tip position error [lbar] per T0; 0 = fixed substeps"),
+    ("TRACK_POWER", "track_power", False,
+     "1: accumulate the load's and damping's work on the substeps"),
+)
+globals().update({"PARAM_" + row[0]: i for i, row in enumerate(PARAMS_LAYOUT)})
+globals().update({"SET_" + row[0]: i for i, row in enumerate(SETTINGS_LAYOUT)})
+N_PARAMS = len(PARAMS_LAYOUT)
+N_SETTINGS = len(SETTINGS_LAYOUT)
 
-#: Defaults of the settings (see docs/dynamics.md for the measurements behind them).
-DEFAULT_SETTINGS = {
-    "substep_scale": 0.3,
-    "min_outside_length": 0.01,
-    "newton_tol": 2e-5,
-    "max_newton": 10,
-    "max_substeps": 20000,
-    "max_halvings": 6,
-    "energy_limit": 100.0,
-    "time_tol": 0.0,
-    "track_power": False,
-}
+#: Defaults of the settings, by :func:`make_model` keyword (from :data:`SETTINGS_LAYOUT`).
+DEFAULT_SETTINGS = {row[1]: row[2] for row in SETTINGS_LAYOUT}
 
 #: Number of per-node scratch rows the residual uses.
 _NODE_ROWS = 19
@@ -260,24 +266,25 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
     """
     N = check_int("n_modes", n_modes, 1, MAX_MODES)
     G = default_quadrature(N) if n_quad is None else check_int("n_quad", n_quad, N + 1, 160)
-    settings = np.empty(N_SETTINGS)
-    settings[SET_SUBSTEP_SCALE] = check_real("substep_scale", substep_scale, 0.0, low_open=True,
-                                             unit="T0")
-    settings[SET_MIN_OUTSIDE] = check_real("min_outside_length", min_outside_length, 0.0, 0.5,
-                                           low_open=True, unit="lbar")
-    settings[SET_NEWTON_TOL] = check_real("newton_tol", newton_tol, 0.0, 1e-2, low_open=True)
-    settings[SET_MAX_NEWTON] = check_int("max_newton", max_newton, 1, 1000)
-    settings[SET_MAX_SUBSTEPS] = check_int("max_substeps", max_substeps, 1, 10**7)
-    settings[SET_MAX_HALVINGS] = check_int("max_halvings", max_halvings, 0, 30)
-    settings[SET_ENERGY_LIMIT] = check_real("energy_limit", energy_limit, 1.0, low_open=True)
-    time_tol = check_real("time_tol", time_tol, 0.0, 1e-1, unit="lbar/T0")
-    if 0.0 < time_tol < 1e-12:
+    values = {
+        "substep_scale": check_real("substep_scale", substep_scale, 0.0, low_open=True,
+                                    unit="T0"),
+        "min_outside_length": check_real("min_outside_length", min_outside_length, 0.0, 0.5,
+                                         low_open=True, unit="lbar"),
+        "newton_tol": check_real("newton_tol", newton_tol, 0.0, 1e-2, low_open=True),
+        "max_newton": check_int("max_newton", max_newton, 1, 1000),
+        "max_substeps": check_int("max_substeps", max_substeps, 1, 10**7),
+        "max_halvings": check_int("max_halvings", max_halvings, 0, 30),
+        "energy_limit": check_real("energy_limit", energy_limit, 1.0, low_open=True),
+        "time_tol": check_real("time_tol", time_tol, 0.0, 1e-1, unit="lbar/T0"),
+    }
+    if 0.0 < values["time_tol"] < 1e-12:
         raise ValueError(f"time_tol = {time_tol!r} lbar/T0; allowed: 0 (fixed substeps) or "
                          "[1e-12, 0.1]")
-    settings[SET_TIME_TOL] = time_tol
     if not isinstance(track_power, (bool, np.bool_)):
         raise ValueError(f"track_power = {track_power!r}; allowed: True or False")
-    settings[SET_TRACK_POWER] = 1.0 if track_power else 0.0
+    values["track_power"] = 1.0 if track_power else 0.0
+    settings = np.array([float(values[row[1]]) for row in SETTINGS_LAYOUT])
     x, w = np.polynomial.legendre.leggauss(G)
     xi = 0.5 * (x + 1.0)
     weights = 0.5 * w

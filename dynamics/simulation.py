@@ -40,14 +40,20 @@ __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES",
            "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE", "DEFAULT_TOL"]
 
 #: Status codes of a simulation (the same codes as :data:`dynamics.integrators.STATUS_MESSAGES`).
+_S = _ig.Status
 STATUS_MESSAGES = {
-    0: "The end time was reached.",
-    1: "Stopped at full insertion (the outside length fell below the threshold).",
-    2: "Stopped at ejection (the inner end of the rod reached the sleeve exit).",
-    3: "Stopped: divergence (non-finite state or kinetic energy beyond the limit).",
-    4: "Stopped: the time integration failed (implicit solve or solve_ivp step failure).",
+    _S.OK: "The end time was reached.",
+    _S.FULLY_INSERTED: "Stopped at full insertion (the outside length fell below the "
+                       "threshold).",
+    _S.EJECTED: "Stopped at ejection (the inner end of the rod reached the sleeve exit).",
+    _S.DIVERGED: "Stopped: divergence (non-finite state or kinetic energy beyond the limit).",
+    _S.SOLVE_FAILED: "Stopped: the time integration failed (implicit solve or solve_ivp step "
+                     "failure).",
 }
-_EVENT_KINDS = {1: "fully_inserted", 2: "ejected", 3: "diverged", 4: "solve_failed"}
+_EVENT_KINDS = {_S.FULLY_INSERTED: "fully_inserted", _S.EJECTED: "ejected",
+                _S.DIVERGED: "diverged", _S.SOLVE_FAILED: "solve_failed"}
+_SUCCESS = (_S.OK, _S.FULLY_INSERTED, _S.EJECTED)
+_FAILED = (_S.DIVERGED, _S.SOLVE_FAILED)
 
 #: Default number of modes for the env integrator with fixed substeps (``tol=None``) and for
 #: the reference routes.
@@ -58,7 +64,7 @@ DEFAULT_TOL = 1e-3
 #: Modal selection: the first ``N`` tried, the step, the largest ``N``.
 MODES_START = 4
 MODES_STEP = 2
-MODES_MAX = 16
+MODES_MAX = 12
 #: The modal error may use this fraction of ``tol`` (the rest is left to time stepping).
 MODAL_SHARE = 0.5
 #: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.
@@ -274,7 +280,7 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     n_modes : int, optional
         ``N`` in [1, 64]. Default (``method="env"``): chosen by the modal error estimate
         (``N = 4, 6, ...`` until the exit and tip positions at ``N`` and ``N + 2`` differ by at
-        most ``MODAL_SHARE tol`` over the run, ``N <= 16``; the run at the larger ``N`` is
+        most ``MODAL_SHARE tol`` over the run, ``N <= 12``; the run at the larger ``N`` is
         returned), or 3 with fixed substeps (``tol=None``); 12 for the reference routes.
     method : {"env", "converged", "reference"}
         ``"env"``: the environments' Gauss integrator (error-controlled by default);
@@ -420,7 +426,7 @@ def _finish(model, params, t, states, pf, af, status, event_t, method, wall, ste
         ref = max(np.abs(E).max(), 1e-300)
         drift = float(np.abs(E - E[0] - work_done[:E.size]).max() / ref) if E.size > 1 else 0.0
     events = ()
-    if status != 0:
+    if status != _S.OK:
         kind = _EVENT_KINDS[status]
         events = (SimulationEvent(kind, float(event_t), STATUS_MESSAGES[status]),)
     return SimulationResult(
@@ -428,7 +434,7 @@ def _finish(model, params, t, states, pf, af, status, event_t, method, wall, ste
         theta_tip=d["theta_tip"], F_c=d["F_c"], exit_moment=d["exit_moment"],
         kinetic=d["kinetic"], potential=d["potential"], energy_drift=drift, events=events,
         n_modes=model.phi.shape[0], method=method, wall_time=wall, steps=steps,
-        substeps=subs, newton_sweeps=sweeps, success=status in (0, 1, 2), status=int(status),
+        substeps=subs, newton_sweeps=sweeps, success=status in _SUCCESS, status=int(status),
         message=STATUS_MESSAGES[status], params=params, **(extra or {}))
 
 
@@ -454,9 +460,9 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, metho
     n_main = K - 1 if abs(last_h - h) < 1e-12 * max(h, 1.0) else K - 2
     chunk = max(1, min(n_main, 2000)) if progress else max(n_main, 1)
     bar = _progress(progress and n_main > chunk, K - 1, "simulate")
-    status, done = 0, 0
+    status, done = _S.OK, 0
     t0 = time.perf_counter()
-    while done < n_main and status == 0:
+    while done < n_main and status == _S.OK:
         m_ = min(chunk, n_main - done)
         st, k = _ig.rollout_diagnostics(y, controls[done:done + m_], params, h, model, work,
                                         states[done:done + m_ + 1], info[done:done + m_])
@@ -464,7 +470,7 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, metho
         status = int(st)
         if bar is not None:
             bar.update(k)
-    if status == 0 and n_main < K - 1:       # a shorter last step to land on t_end
+    if status == _S.OK and n_main < K - 1:       # a shorter last step to land on t_end
         st, k = _ig.rollout_diagnostics(y, controls[K - 2:K - 1], params, last_h, model, work,
                                         states[K - 2:K], info[K - 2:K - 1])
         done += k
@@ -475,13 +481,13 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, metho
     if status == _ig.STATUS_INVALID_INPUT:   # pragma: no cover - inputs are validated above
         raise ValueError(_ig.STATUS_MESSAGES[status])
     # a failed step (divergence, solve failure) was not taken but its diagnostics count
-    steps_info = info[:min(done + 1, info.shape[0])] if status in (3, 4) else info[:done]
+    steps_info = info[:min(done + 1, info.shape[0])] if status in _FAILED else info[:done]
     tgrid = tgrid[:done + 1].copy()
     event_t = t_end
     if status in (_ig.STATUS_FULLY_INSERTED, _ig.STATUS_EJECTED):
         event_t = tgrid[done - 1] + info[done - 1, _ig.INFO_TIME]
         tgrid[done] = event_t
-    elif status != 0:
+    elif status != _S.OK:
         event_t = tgrid[done]
     taken = info[:done]
     work_done = np.concatenate([[0.0], np.cumsum(taken[:, _ig.INFO_POWER_WORK])])
@@ -550,7 +556,7 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
     cuts = [0.0] + [b for b in bps if 0.0 < b < t_end] + [t_end]
     ts = [np.array([0.0])]
     ys = [y0[None, :].copy()]
-    status = 0
+    status = _S.OK
     event_t = t_end
     y = y0.copy()
     bar = _progress(progress, len(cuts) - 1, "reference")
@@ -565,7 +571,7 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
                             atol=atol, events=(ejected, inserted), **kw)
         if not (np.all(np.isfinite(sol.y)) and np.all(np.isfinite(rhs(b, sol.y[:, -1])))
                 if sol.y.size else True):
-            status = 3
+            status = _S.DIVERGED
             event_t = sol.t[-1] if sol.t.size else a
             break
         if sol.t.size:
@@ -573,14 +579,15 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
             ys.append(sol.y.T)
         if sol.status == 1:
             if sol.t_events[0].size:
-                status, event_t, ye = 2, sol.t_events[0][0], sol.y_events[0][0]
+                status, event_t, ye = _S.EJECTED, sol.t_events[0][0], sol.y_events[0][0]
             else:
-                status, event_t, ye = 1, sol.t_events[1][0], sol.y_events[1][0]
+                status, event_t, ye = (_S.FULLY_INSERTED, sol.t_events[1][0],
+                                       sol.y_events[1][0])
             ts.append(np.array([event_t]))
             ys.append(ye[None, :])
             break
         if sol.status < 0:
-            status = 4
+            status = _S.SOLVE_FAILED
             event_t = sol.t[-1] if sol.t.size else a
             break
         y = sol.y[:, -1].copy()
