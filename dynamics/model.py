@@ -416,6 +416,22 @@ def _shape_nodes(a, phi, th, cth, sth):
         sth[g] = math.sin(t)
 
 
+@numba.njit(cache=True, inline="always")
+def _shape_preamble(q, model, work):
+    """The kernels' common start: the per-node scratch rows ``nw`` (a view of ``work``),
+    ``Theta(xi_g)`` with its cosine and sine in rows 0, 1, 2, and the outside length
+    ``L = 1 - l_in``. ``q``: coordinates ``(l, a)`` or a packed state (its first ``N + 1``
+    entries are read)."""
+    phi = model.phi
+    N, G = phi.shape
+    nw = _node_rows(work, G)
+    th = nw[0]
+    cth = nw[1]
+    sth = nw[2]
+    _shape_nodes(q[1:N + 1], phi, th, cth, sth)
+    return nw, th, cth, sth, 1.0 - q[0]
+
+
 @numba.njit(cache=True, error_model='numpy', fastmath={'contract'})
 def residual(q, u, z, P, alpha, params, model, work, out):
     r"""Generalized residual ``M(q) z + h(q, u) + c M(q) u + grad V(q)`` (Lagrange's equations).
@@ -586,10 +602,7 @@ def mass_matrix(q, params, model, work, M):
     S = model.integ
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     Rx = nw[5]
     Ry = nw[6]
     hx = nw[9]
@@ -597,8 +610,6 @@ def mass_matrix(q, params, model, work, M):
     base = 8 + _NODE_ROWS * G
     C = work[base:base + 2 * N * G].reshape((N, 2, G))
     l = q[0]
-    L = 1.0 - l
-    _shape_nodes(q[1:], phi, th, cth, sth)
     _cum2(S, cth, sth, Rx, Ry)
     for j in range(N):
         for g in range(G):
@@ -642,12 +653,7 @@ def potential_gradient(q, P, alpha, params, model, work, out):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
-    _shape_nodes(q[1:], phi, th, cth, sth)
-    L = 1.0 - q[0]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     ca = math.cos(alpha)
     sa = math.sin(alpha)
     ed = 0.0
@@ -676,14 +682,9 @@ def stiffness_matrix(q, P, alpha, params, model, work, K):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     ed = nw[3]
     nd = nw[4]
-    _shape_nodes(q[1:], phi, th, cth, sth)
-    L = 1.0 - q[0]
     ca = math.cos(alpha)
     sa = math.sin(alpha)
     a2 = 0.0
@@ -872,10 +873,7 @@ def energies(state, P, alpha, params, model, work, out):
     phi = model.phi
     N, G = phi.shape
     n = N + 1
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
     om = nw[3]
     Rx = nw[5]
     Ry = nw[6]
@@ -883,9 +881,7 @@ def energies(state, P, alpha, params, model, work, out):
     Vy = nw[8]
     hx = nw[9]
     hy = nw[10]
-    _shape_nodes(state[1:n], phi, th, cth, sth)
     l = state[0]
-    L = 1.0 - l
     ld = state[n]
     for g in range(G):
         o = 0.0
@@ -922,12 +918,7 @@ def tip_position(state, model, work, out):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
-    _shape_nodes(state[1:N + 1], phi, th, cth, sth)
-    L = 1.0 - state[0]
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
     xt = 0.0
     yt = 0.0
     for g in range(G):

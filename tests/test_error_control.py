@@ -202,3 +202,28 @@ def test_cli_tol_and_json_fields(tmp_path, capsys):
                "--ramp-time", "1", "--t-end", "1", "--tol", "1e-2", "--substep-scale", "0.3",
                "--out", str(out)])
     assert rc == 2
+
+
+# scene kinds for simulate at its defaults (tol 1e-3, N chosen), against method="converged"
+DEFAULT_SCENES = {
+    "step_at_rest": (0.3, A20, 0.5, 0.0, 0.3, 0.0, 1.0),
+    "step_heavy_damping_lhat0.05": (0.5, math.radians(10.0), 0.05, 0.5, 0.3, 0.0, 1.0),
+    "ramp_to_0.98_insertion_then_ring": (0.3, A20, 0.5, 0.0, 0.98 / math.cos(A20), 2.0, 3.0),
+    "ramp_0.98_alpha_max_lhat2": (0.3, 0.98 * ALPHA_MAX_03, 2.0, 0.0, 0.9, 2.0, 3.0),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(DEFAULT_SCENES))
+def test_defaults_are_within_tol_of_the_converged_route(name):
+    """No accuracy flag: exit and tip within 1e-3 lbar of method="converged" (N = 12, tol
+    1e-7; that route is checked against solve_ivp above)."""
+    q, a, lh, c, pf, tr, T = DEFAULT_SCENES[name]
+    kw = dict(p=sim.ramp(pf, tr), t_end=T)
+    ref = sim.simulate(q, a, lh, c, method="converged", **kw)
+    res = sim.simulate(q, a, lh, c, **kw)
+    assert res.status == ref.status
+    k = min(res.t.size, ref.t.size) - (1 if ref.status else 0)
+    err = max(np.abs(res.l_in[:k] - ref.l_in[:k]).max(),
+              np.hypot(res.u1[:k] - ref.u1[:k], res.u2[:k] - ref.u2[:k]).max())
+    assert err <= sim.DEFAULT_TOL, (name, err)
