@@ -42,7 +42,17 @@ is; the higher modes are integrated stably (A-stability) but not resolved. ``h``
 inside an env step when ``sigma L^2`` falls below ``h / 1.25``, and halved (up to
 ``SET_MAX_HALVINGS`` times in one env step) when Newton fails.
 
-Events and failures (``STATUS_*``; messages in :data:`STATUS_MESSAGES`): the step stops at
+Error control (``settings[SET_TIME_TOL] = tol > 0``, :func:`_step_controlled`): instead of
+the rule above, the env step is covered by pairs of substeps ``H/2`` whose local error is
+estimated by step doubling against one substep ``H`` and kept below ``0.02 tol H`` on the exit
+and tip positions [lbar]; ``sigma`` then only sets the first trial. The fixed rule
+(:func:`_step_fixed`) stays the default of :func:`dynamics.model.make_model` and is
+bit-identical to the integrator before the control was added. Both share the Newton solve
+(:func:`_gauss_solve`). With ``settings[SET_TRACK_POWER] = 1`` either path accumulates the
+work of the load and of damping on its substeps in ``work[INFO_POWER_WORK]``.
+
+Events and failures (``STATUS_*``, the :class:`Status` enum; messages in
+:data:`STATUS_MESSAGES`): the step stops at
 the first substep that ends with ``1 - l_in <= SET_MIN_OUTSIDE`` (full insertion) or
 ``l_in <= -lhat`` (ejection); the state is left there and ``work[INFO_TIME]`` says how far the
 step got. A failed solve, or a non-finite result (divergence), restores the state to the
@@ -54,8 +64,10 @@ return ``STATUS_INVALID_INPUT`` without touching the state; :func:`advance` is t
 point that raises ``ValueError`` instead.
 
 Diagnostics of the last step are in ``work[:8]``: ``INFO_TIME`` (time advanced),
-``INFO_SUBSTEPS``, ``INFO_NEWTON`` (Newton sweeps), ``INFO_HALVINGS``, ``INFO_JACOBIANS``
-(matrix builds), ``INFO_SUBSTEP`` (last ``h``).
+``INFO_SUBSTEPS``, ``INFO_NEWTON`` (Newton sweeps), ``INFO_HALVINGS`` (halvings; with error
+control: rejected pairs), ``INFO_JACOBIANS`` (matrix builds), ``INFO_SUBSTEP`` (last ``h``),
+``INFO_ERROR_ESTIMATE`` (error control: the sum of the accepted pairs' estimates [lbar]),
+``INFO_POWER_WORK`` (the work of the load and damping [B/lbar], when tracked).
 """
 
 from __future__ import annotations
