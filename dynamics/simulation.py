@@ -321,6 +321,9 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
         if tol is _AUTO:
             tol = None if "substep_scale" in settings else DEFAULT_TOL
     else:
+        if tol is not _AUTO and tol is not None:
+            raise ValueError(f"tol = {tol!r} applies to method 'env' or 'converged'; "
+                             "method 'reference' takes rtol/atol")
         tol = None
     if tol is not None:
         tol = check_real("tol", tol, 1e-9, 0.1, unit="lbar")

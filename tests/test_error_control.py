@@ -182,6 +182,8 @@ def test_simulate_defaults_choose_n_and_report_estimates():
     assert fixed.tol is None and fixed.n_modes == sim.DEFAULT_MODES_ENV
     with pytest.raises(ValueError, match="tol"):
         sim.simulate(0.3, A20, p=0.3, t_end=1.0, tol=0.5)
+    with pytest.raises(ValueError, match="rtol/atol"):
+        sim.simulate(0.3, A20, p=0.3, t_end=1.0, tol=1e-3, method="reference")
     with pytest.raises(ValueError, match="time_tol"):
         m.make_model(4, time_tol=1e-13)
 
