@@ -44,7 +44,7 @@ inside an env step when ``sigma L^2`` falls below ``h / 1.25``, and halved (up t
 
 Error control (``settings[SET_TIME_TOL] = tol > 0``, :func:`_step_controlled`): instead of
 the rule above, the env step is covered by pairs of substeps ``H/2`` whose local error is
-estimated by step doubling against one substep ``H`` and kept below ``0.02 tol H`` on the exit
+estimated by step doubling against one substep ``H`` and kept below ``0.01 tol H`` on the exit
 and tip positions [lbar]; ``sigma`` then only sets the first trial. The fixed rule
 (:func:`_step_fixed`) stays the default of :func:`dynamics.model.make_model` and is
 bit-identical to the integrator before the control was added. Both share the Newton solve
@@ -167,8 +167,10 @@ _E22 = (1.0 + _C2 - _C1) / (_C2 - _C1)
 
 #: The error control's local bound is ``_TOL_SAFETY tol`` per unit time, so that the error
 #: accumulated over runs of tens of T0 (ringing, step loads) stays below ``tol`` (measured:
-#: docs/dynamics.md; 0.1 left 2.3 tol on a ring-down near full insertion, 0.03 1.3 tol).
-_TOL_SAFETY = 0.02
+#: docs/dynamics.md; 0.1 left 2.3 tol on a ring-down near full insertion, 0.03 1.3 tol;
+#: 0.02 met the positions but left an energy spread of 1.7e-4 of the peak kinetic energy over
+#: 200 T0 deep in the sleeve, 0.01 leaves 7.3e-5).
+_TOL_SAFETY = 0.01
 
 
 @numba.njit(cache=True)
@@ -635,10 +637,10 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     with one Gauss step of ``H`` from the same point (step doubling): for a method of order 4
     the pair's local error is ``(y_pair - y_H) / 15`` to leading order. The pair is accepted
     when that estimate of the exit and tip position error,
-    ``max(|dl_in|, |d tip|) / 15``, is at most ``0.02 tol H`` (an error per unit time, with the
-    safety factor ``_TOL_SAFETY = 0.02``: the global error of runs of tens of T0 then stays
+    ``max(|dl_in|, |d tip|) / 15``, is at most ``0.01 tol H`` (an error per unit time, with the
+    safety factor ``_TOL_SAFETY = 0.01``: the global error of runs of tens of T0 then stays
     below ``tol``, measured in docs/dynamics.md), and the next ``H`` is
-    ``0.9 H (0.02 tol H / est)^{1/4}`` (clipped to [0.2, 4] H), rounded so that the pairs
+    ``0.9 H (0.01 tol H / est)^{1/4}`` (clipped to [0.2, 4] H), rounded so that the pairs
     land on the end of the env step. A rejected pair is retried with the smaller ``H`` from the
     same formula (a failed Newton solve halves ``H``). The first trial is
     ``H = min(dt, 2 sigma L^2)``: from the state alone, so that a step is a pure function of its

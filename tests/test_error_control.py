@@ -12,7 +12,8 @@ import pytest
 from dynamics import integrators as ig
 from dynamics import model as m
 from dynamics import simulation as sim
-from tests.tolerances import (ERRCTL_CONVERGED_VS_IVP, ERRCTL_ORDER_RATIO_HIGH,
+from tests.tolerances import (ERRCTL_CONVERGED_VS_IVP, ERRCTL_ENERGY_SPREAD,
+                              ERRCTL_ORDER_RATIO_HIGH,
                               ERRCTL_ORDER_RATIO_LOW, ERRCTL_POWER_BALANCE,
                               ERRCTL_PROPORTIONALITY, ERRCTL_REFERENCE_SELF)
 
@@ -229,3 +230,16 @@ def test_defaults_are_within_tol_of_the_converged_route(name):
     err = max(np.abs(res.l_in[:k] - ref.l_in[:k]).max(),
               np.hypot(res.u1[:k] - ref.u1[:k], res.u2[:k] - ref.u2[:k]).max())
     assert err <= sim.DEFAULT_TOL, (name, err)
+
+
+@pytest.mark.slow
+def test_energy_is_conserved_over_200_periods_deep_in_the_sleeve_at_the_defaults():
+    """Undamped, constant load after a 3 T0 ramp (q 0.3, alpha 10 deg, p 0.9: the outside
+    part down to L = 0.21), 200 T0 at the defaults: total energy spread <= 1e-4 of the peak
+    kinetic energy (measured 7.3e-5)."""
+    r = sim.simulate(0.3, math.radians(10.0), 0.5, 0.0, p=sim.ramp(0.9, 3.0), t_end=203.0)
+    assert r.status == 0
+    hold = r.t >= 3.0
+    E = (r.kinetic + r.potential)[hold]
+    assert (1.0 - r.l_in).min() < 0.25          # deep in the sleeve
+    assert (E.max() - E.min()) <= ERRCTL_ENERGY_SPREAD * r.kinetic[hold].max()
