@@ -50,7 +50,7 @@ def reference_tip(ramp_time=20.0, t_end=20.0, n_modes=16):
     """Converged tip trajectory ``(K + 1, 2)`` (x_tip, y_tip) on the env-step grid."""
     res = sim.simulate(Q, ALPHA, LHAT, DAMPING, p=sim.ramp(0.9, ramp_time), t_end=t_end, dt=DT,
                        n_modes=n_modes, settings=dict(substep_scale=5e-4, newton_tol=1e-12))
-    assert res.status == 0, res.message
+    assert res.status == ig.Status.OK, res.message
     return np.column_stack([res.u1 + 1.0, res.u2])
 
 

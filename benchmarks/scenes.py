@@ -24,6 +24,9 @@ from dynamics import quasistatic as qs
 from dynamics.simulation import exit_events
 from dynamics.validation import check_choice, check_int, check_real
 
+#: Statuses of a run that reached its end or an exit event (not a numerical failure).
+_COMPLETED = (ig.Status.OK, ig.Status.FULLY_INSERTED, ig.Status.EJECTED)
+
 __all__ = [
     "ENV_DT",
     "REFERENCE_DT",
@@ -412,7 +415,7 @@ def run_modal(
         sweeps / steps_done,
         0,
         False,
-        status in (0, 1, 2),
+        status in _COMPLETED,
         status,
         ig.STATUS_MESSAGES.get(status, ""),
     )
@@ -578,7 +581,7 @@ def run_ivp(
         nfev[0] = 0
         ts, ys = [grid[:1]], [np.zeros((1, n2))]
         y = np.zeros(n2)
-        ev, t_ev, status = "", math.nan, 0
+        ev, t_ev, status = "", math.nan, ig.Status.OK
         start[0] = time.perf_counter()
         for a, b in itertools.pairwise(cuts):
             sel = grid[(grid > a + 1e-12) & (grid <= b + 1e-12)]
@@ -601,10 +604,10 @@ def run_ivp(
                 t_ev = float(sol.t_events[i_ev][0])
                 ts.append(np.array([t_ev]))
                 ys.append(sol.y_events[i_ev][:1])
-                status = 2 if i_ev == 0 else 1
+                status = ig.Status.EJECTED if i_ev == 0 else ig.Status.FULLY_INSERTED
                 break
             if sol.status < 0:
-                ev, status = "solve_failed", 4
+                ev, status = "solve_failed", ig.Status.SOLVE_FAILED
                 break
             y = sol.y[:, -1].copy()
         return np.concatenate(ts), np.concatenate(ys), ev, t_ev, status
@@ -625,7 +628,7 @@ def run_ivp(
     except _Budget:
         over = True
         wall = budget_s
-        t, Y, ev, t_ev, status = grid[:1], np.zeros((1, n2)), "", math.nan, 0
+        t, Y, ev, t_ev, status = grid[:1], np.zeros((1, n2)), "", math.nan, ig.Status.OK
     on_grid = np.ones(t.size, dtype=bool)
     if ev:
         on_grid[-1] = False
@@ -660,7 +663,7 @@ def run_ivp(
         0.0,
         int(nfev[0]),
         over,
-        (not over) and status in (0, 1, 2),
+        (not over) and status in _COMPLETED,
         status,
         msg,
     )

@@ -122,32 +122,42 @@ MAX_MODES = 64
 #: Frequency unit ``Omega = 2 pi / T0``: ``omega^2 / Omega^2 = omega^2 / (2 pi)^2``.
 OMEGA_UNIT = 2.0 * math.pi
 
-# parameter vector layout
-PARAM_SPRING = 0          #: ``k_hat = k lbar^3 / B``
-PARAM_INSIDE_LENGTH = 1   #: ``lhat / lbar``
-PARAM_DAMPING = 2         #: ``c`` in ``sqrt(gamma B) / lbar^2``
-N_PARAMS = 3
+# ---- packed layouts, each declared once: an ordered list from which the index constants
+# (PARAM_*, SET_*) are generated at import (tests/test_model_layout.py checks that the kernels
+# see these values). Add a field by adding one row.
 
-# settings vector layout (RodModel.settings)
-SET_SUBSTEP_SCALE = 0     #: ``sigma``: substep ``h <= sigma (1 - l_in)^2`` [T0]
-SET_MIN_OUTSIDE = 1       #: full-insertion event when ``1 - l_in <= this``
-SET_NEWTON_TOL = 2        #: Newton stops when ``h^2 |dz|_inf <= tol h`` [lbar/T0, rad/T0]
-SET_MAX_NEWTON = 3        #: Newton iterations per substep before a halving
-SET_MAX_SUBSTEPS = 4      #: cap on substeps per env step (accuracy degrades past it)
-SET_MAX_HALVINGS = 5      #: substep halvings after failed Newton solves
-SET_ENERGY_LIMIT = 6      #: divergence if kinetic energy > this x energy scale
-N_SETTINGS = 7
+#: The per-rod parameter vector: (index constant suffix, meaning).
+PARAMS_LAYOUT = (
+    ("SPRING", "k_hat = k lbar^3 / B"),
+    ("INSIDE_LENGTH", "lhat / lbar"),
+    ("DAMPING", "c in sqrt(gamma B) / lbar^2"),
+)
+#: The settings vector (``RodModel.settings``): (index constant suffix, :func:`make_model`
+#: keyword, default, meaning). The defaults: see docs/dynamics.md for the measurements.
+SETTINGS_LAYOUT = (
+    ("SUBSTEP_SCALE", "substep_scale", 0.3,
+     "sigma: fixed substep h <= sigma (1 - l_in)^2 [T0]; first trial with error control"),
+    ("MIN_OUTSIDE", "min_outside_length", 0.01, "full-insertion event when 1 - l_in <= this"),
+    ("NEWTON_TOL", "newton_tol", 2e-5,
+     "Newton stops when h^2 |dz|_inf <= tol h [lbar/T0, rad/T0]"),
+    ("MAX_NEWTON", "max_newton", 10, "Newton iterations per substep before a halving"),
+    ("MAX_SUBSTEPS", "max_substeps", 20000,
+     "cap on substeps per env step (accuracy degrades past it)"),
+    ("MAX_HALVINGS", "max_halvings", 6, "substep halvings after failed Newton solves"),
+    ("ENERGY_LIMIT", "energy_limit", 100.0,
+     "divergence if kinetic energy > this x energy scale"),
+    ("TIME_TOL", "time_tol", 0.0,
+     "local error control: exit/tip position error [lbar] per T0; 0 = fixed substeps"),
+    ("TRACK_POWER", "track_power", False,
+     "1: accumulate the load's and damping's work on the substeps"),
+)
+globals().update({"PARAM_" + row[0]: i for i, row in enumerate(PARAMS_LAYOUT)})
+globals().update({"SET_" + row[0]: i for i, row in enumerate(SETTINGS_LAYOUT)})
+N_PARAMS = len(PARAMS_LAYOUT)
+N_SETTINGS = len(SETTINGS_LAYOUT)
 
-#: Defaults of the settings (see docs/dynamics.md for the measurements behind them).
-DEFAULT_SETTINGS = {
-    "substep_scale": 0.3,
-    "min_outside_length": 0.01,
-    "newton_tol": 2e-5,
-    "max_newton": 10,
-    "max_substeps": 20000,
-    "max_halvings": 6,
-    "energy_limit": 100.0,
-}
+#: Defaults of the settings, by :func:`make_model` keyword (from :data:`SETTINGS_LAYOUT`).
+DEFAULT_SETTINGS = {row[1]: row[2] for row in SETTINGS_LAYOUT}
 
 #: Number of per-node scratch rows the residual uses.
 _NODE_ROWS = 19
@@ -219,7 +229,9 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
                max_newton: int = DEFAULT_SETTINGS["max_newton"],
                max_substeps: int = DEFAULT_SETTINGS["max_substeps"],
                max_halvings: int = DEFAULT_SETTINGS["max_halvings"],
-               energy_limit: float = DEFAULT_SETTINGS["energy_limit"]) -> RodModel:
+               energy_limit: float = DEFAULT_SETTINGS["energy_limit"],
+               time_tol: float = DEFAULT_SETTINGS["time_tol"],
+               track_power: bool = DEFAULT_SETTINGS["track_power"]) -> RodModel:
     """Build the discretization tables and integrator settings.
 
     Parameters
@@ -241,19 +253,38 @@ def make_model(n_modes: int, n_quad: int | None = None, *,
     energy_limit : float
         Divergence when the kinetic energy exceeds ``energy_limit`` times the energy scale
         ``1 + k_hat (1 + lhat)^2 + P_hat (2 + lhat)``; > 1.
+    time_tol : float
+        Local error control of the env integrator (:mod:`dynamics.integrators`): the estimated
+        error of the exit position and of the tip position [lbar] per unit time [T0] that each
+        pair of substeps may commit, in [1e-12, 1e-1]; ``0`` (the default) keeps the fixed
+        substeps ``h <= substep_scale (1 - l_in)^2`` of the old integrator. With control on,
+        ``substep_scale`` sets only the first trial substep of each env step.
+    track_power : bool
+        Accumulate, on the integrator's own substeps (Gauss quadrature on its stages), the work
+        done on the rod by the time-varying load and by damping (``work[INFO_POWER_WORK]``),
+        for the power balance of :func:`dynamics.simulation.simulate`.
     """
     N = check_int("n_modes", n_modes, 1, MAX_MODES)
     G = default_quadrature(N) if n_quad is None else check_int("n_quad", n_quad, N + 1, 160)
-    settings = np.empty(N_SETTINGS)
-    settings[SET_SUBSTEP_SCALE] = check_real("substep_scale", substep_scale, 0.0, low_open=True,
-                                             unit="T0")
-    settings[SET_MIN_OUTSIDE] = check_real("min_outside_length", min_outside_length, 0.0, 0.5,
-                                           low_open=True, unit="lbar")
-    settings[SET_NEWTON_TOL] = check_real("newton_tol", newton_tol, 0.0, 1e-2, low_open=True)
-    settings[SET_MAX_NEWTON] = check_int("max_newton", max_newton, 1, 1000)
-    settings[SET_MAX_SUBSTEPS] = check_int("max_substeps", max_substeps, 1, 10**7)
-    settings[SET_MAX_HALVINGS] = check_int("max_halvings", max_halvings, 0, 30)
-    settings[SET_ENERGY_LIMIT] = check_real("energy_limit", energy_limit, 1.0, low_open=True)
+    values = {
+        "substep_scale": check_real("substep_scale", substep_scale, 0.0, low_open=True,
+                                    unit="T0"),
+        "min_outside_length": check_real("min_outside_length", min_outside_length, 0.0, 0.5,
+                                         low_open=True, unit="lbar"),
+        "newton_tol": check_real("newton_tol", newton_tol, 0.0, 1e-2, low_open=True),
+        "max_newton": check_int("max_newton", max_newton, 1, 1000),
+        "max_substeps": check_int("max_substeps", max_substeps, 1, 10**7),
+        "max_halvings": check_int("max_halvings", max_halvings, 0, 30),
+        "energy_limit": check_real("energy_limit", energy_limit, 1.0, low_open=True),
+        "time_tol": check_real("time_tol", time_tol, 0.0, 1e-1, unit="lbar/T0"),
+    }
+    if 0.0 < values["time_tol"] < 1e-12:
+        raise ValueError(f"time_tol = {time_tol!r} lbar/T0; allowed: 0 (fixed substeps) or "
+                         "[1e-12, 0.1]")
+    if not isinstance(track_power, (bool, np.bool_)):
+        raise ValueError(f"track_power = {track_power!r}; allowed: True or False")
+    values["track_power"] = 1.0 if track_power else 0.0
+    settings = np.array([float(values[row[1]]) for row in SETTINGS_LAYOUT])
     x, w = np.polynomial.legendre.leggauss(G)
     xi = 0.5 * (x + 1.0)
     weights = 0.5 * w
@@ -288,7 +319,7 @@ def _work_size(N, G):
     n = N + 1
     m = 2 * n
     # info(8) + nodes + mode columns (2 N G) + integrator: matrices and vectors
-    return 8 + _NODE_ROWS * G + 2 * N * G + 4 * n * n + m * m + 24 * m + 8 * n + 64
+    return 8 + _NODE_ROWS * G + 2 * N * G + 4 * n * n + 2 * m * m + 40 * m + 8 * n + 64
 
 
 def make_work(model: RodModel, batch: int | None = None) -> np.ndarray:
@@ -383,6 +414,22 @@ def _shape_nodes(a, phi, th, cth, sth):
         th[g] = t
         cth[g] = math.cos(t)
         sth[g] = math.sin(t)
+
+
+@numba.njit(cache=True, inline="always")
+def _shape_preamble(q, model, work):
+    """The kernels' common start: the per-node scratch rows ``nw`` (a view of ``work``),
+    ``Theta(xi_g)`` with its cosine and sine in rows 0, 1, 2, and the outside length
+    ``L = 1 - l_in``. ``q``: coordinates ``(l, a)`` or a packed state (its first ``N + 1``
+    entries are read)."""
+    phi = model.phi
+    N, G = phi.shape
+    nw = _node_rows(work, G)
+    th = nw[0]
+    cth = nw[1]
+    sth = nw[2]
+    _shape_nodes(q[1:N + 1], phi, th, cth, sth)
+    return nw, th, cth, sth, 1.0 - q[0]
 
 
 @numba.njit(cache=True, error_model='numpy', fastmath={'contract'})
@@ -555,10 +602,7 @@ def mass_matrix(q, params, model, work, M):
     S = model.integ
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     Rx = nw[5]
     Ry = nw[6]
     hx = nw[9]
@@ -566,8 +610,6 @@ def mass_matrix(q, params, model, work, M):
     base = 8 + _NODE_ROWS * G
     C = work[base:base + 2 * N * G].reshape((N, 2, G))
     l = q[0]
-    L = 1.0 - l
-    _shape_nodes(q[1:], phi, th, cth, sth)
     _cum2(S, cth, sth, Rx, Ry)
     for j in range(N):
         for g in range(G):
@@ -611,12 +653,7 @@ def potential_gradient(q, P, alpha, params, model, work, out):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
-    _shape_nodes(q[1:], phi, th, cth, sth)
-    L = 1.0 - q[0]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     ca = math.cos(alpha)
     sa = math.sin(alpha)
     ed = 0.0
@@ -645,14 +682,9 @@ def stiffness_matrix(q, P, alpha, params, model, work, K):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(q, model, work)
     ed = nw[3]
     nd = nw[4]
-    _shape_nodes(q[1:], phi, th, cth, sth)
-    L = 1.0 - q[0]
     ca = math.cos(alpha)
     sa = math.sin(alpha)
     a2 = 0.0
@@ -841,10 +873,7 @@ def energies(state, P, alpha, params, model, work, out):
     phi = model.phi
     N, G = phi.shape
     n = N + 1
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
     om = nw[3]
     Rx = nw[5]
     Ry = nw[6]
@@ -852,9 +881,7 @@ def energies(state, P, alpha, params, model, work, out):
     Vy = nw[8]
     hx = nw[9]
     hy = nw[10]
-    _shape_nodes(state[1:n], phi, th, cth, sth)
     l = state[0]
-    L = 1.0 - l
     ld = state[n]
     for g in range(G):
         o = 0.0
@@ -891,12 +918,7 @@ def tip_position(state, model, work, out):
     wq = model.weights
     phi = model.phi
     N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
-    _shape_nodes(state[1:N + 1], phi, th, cth, sth)
-    L = 1.0 - state[0]
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
     xt = 0.0
     yt = 0.0
     for g in range(G):
