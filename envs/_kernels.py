@@ -24,9 +24,12 @@ Outcomes (return value; ``OUTCOME_*``): 0 running, 1 success, and the failures 2
 3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input.
 """
 
+# ruff: noqa: F821  (the C_*/E_*/I_* index constants are generated from the layouts)
 from __future__ import annotations
 
 import math
+import types
+from enum import IntEnum
 
 import numba
 import numpy as np
@@ -40,149 +43,85 @@ TASK_RESTABILIZE = 0
 TASK_TILT = 1
 TASK_TRACK = 2
 
-# ---- cfg layout (the env's constants and the episode's scene)
-_names_cfg = [
+
+class Outcome(IntEnum):
+    """How a step left the episode (the kernels return these codes; ``info["outcome"]`` is
+    the lower-case name). ``TRUNCATED`` is never returned by a kernel: the Python layer
+    reports it when the time limit ends a running episode."""
+
+    RUNNING = 0
+    SUCCESS = 1
+    EJECTED = 2
+    JUMPED = 3
+    FULLY_INSERTED = 4
+    DIVERGED = 5
+    QUASISTATIC_INVALID = 6
+    INVALID_INPUT = 7
+    TRUNCATED = 8
+
+
+#: ``Outcome`` names by code (``info["outcome"]``).
+OUTCOME_NAMES = tuple(o.name.lower() for o in Outcome)
+# plain ints for the compiled code (numba reads module globals as compile-time constants)
+OUTCOME_RUNNING = int(Outcome.RUNNING)
+OUTCOME_SUCCESS = int(Outcome.SUCCESS)
+OUTCOME_EJECTED = int(Outcome.EJECTED)
+OUTCOME_JUMPED = int(Outcome.JUMPED)
+OUTCOME_FULLY_INSERTED = int(Outcome.FULLY_INSERTED)
+OUTCOME_DIVERGED = int(Outcome.DIVERGED)
+OUTCOME_QS_INVALID = int(Outcome.QUASISTATIC_INVALID)
+OUTCOME_INVALID = int(Outcome.INVALID_INPUT)
+OUTCOME_TRUNCATED = int(Outcome.TRUNCATED)
+
+# ---- packed layouts, each declared once: an ordered list of names from which the index
+# constants ``C_<name>``, ``E_<name>``, ``I_<name>`` are generated below (tested: the
+# constants numba compiles are these positions).
+#: ``cfg``: the env's constants and the episode's scene.
+CFG_FIELDS = (
     'TASK', 'DYNAMIC', 'DT', 'K', 'LHAT', 'DAMP', 'QSP0', 'QSP1', 'QSP2', 'DYP0', 'DYP1', 'DYP2',
     'P_MAX', 'RATE_P', 'ALPHA_LO', 'ALPHA_HI', 'RATE_A', 'ALPHA_START', 'ALPHA_TARGET', 'P_GOAL',
     'STRAIGHT_TOL', 'SETTLE_TOL', 'HOLD_TIME', 'VALIDITY_TOL', 'TILT_TOL', 'JUMP_DWELL',
     'CONTROL_LOAD', 'LOAD_RATE_FIXED', 'LOAD_RAMP_TIME', 'LOAD_MARGIN', 'REF_AMP', 'REF_PERIOD',
     'REF_AMP_FRACTION', 'U2_TRACK_MAX', 'THETA_TRACK_MAX', 'W_TIME', 'W_PROGRESS', 'W_DEVIATION',
     'W_ACTION', 'W_TILT', 'W_TRACKING', 'W_SUCCESS', 'W_FAILURE', 'TAB_A0', 'TAB_DA', 'TAB_NA',
-    'TAB_P0', 'TAB_DP', 'TAB_NP'
-]
-C_TASK = 0
-C_DYNAMIC = 1
-C_DT = 2
-C_K = 3
-C_LHAT = 4
-C_DAMP = 5
-C_QSP0 = 6
-C_QSP1 = 7
-C_QSP2 = 8
-C_DYP0 = 9
-C_DYP1 = 10
-C_DYP2 = 11
-C_P_MAX = 12
-C_RATE_P = 13
-C_ALPHA_LO = 14
-C_ALPHA_HI = 15
-C_RATE_A = 16
-C_ALPHA_START = 17
-C_ALPHA_TARGET = 18
-C_P_GOAL = 19
-C_STRAIGHT_TOL = 20
-C_SETTLE_TOL = 21
-C_HOLD_TIME = 22
-C_VALIDITY_TOL = 23
-C_TILT_TOL = 24
-C_JUMP_DWELL = 25
-C_CONTROL_LOAD = 26
-C_LOAD_RATE_FIXED = 27
-C_LOAD_RAMP_TIME = 28
-C_LOAD_MARGIN = 29
-C_REF_AMP = 30
-C_REF_PERIOD = 31
-C_REF_AMP_FRACTION = 32
-C_U2_TRACK_MAX = 33
-C_THETA_TRACK_MAX = 34
-C_W_TIME = 35
-C_W_PROGRESS = 36
-C_W_DEVIATION = 37
-C_W_ACTION = 38
-C_W_TILT = 39
-C_W_TRACKING = 40
-C_W_SUCCESS = 41
-C_W_FAILURE = 42
-C_TAB_A0 = 43
-C_TAB_DA = 44
-C_TAB_NA = 45
-C_TAB_P0 = 46
-C_TAB_DP = 47
-C_TAB_NP = 48
-NC = len(_names_cfg)
-
-# ---- est layout (the episode state)
-_names_est = [
+    'TAB_P0', 'TAB_DP', 'TAB_NP', 'REWARD_HORIZON', 'DEVIATION_SCALE', 'N_ACTIONS',
+)
+#: ``est``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
+#: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
+EST_FIELDS = (
     'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
-    'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3'
-]
-E_T = 0
-E_P = 1
-E_ALPHA = 2
-E_PRATE = 3
-E_ARATE = 4
-E_HOLD = 5
-E_DWELL = 6
-E_STEPS = 7
-E_OUTCOME = 8
-E_ERR_SUM = 9
-E_U2_ABS_MAX = 10
-E_SUCCESS_TIME = 11
-E_DELTA = 12
-E_SCR0 = 13
-E_SCR1 = 14
-E_SCR2 = 15
-E_SCR3 = 16
-E_QS = len(_names_est)
-E_DYN = E_QS + qs.QS_STATE_SIZE
-
-# ---- info layout (reward terms and diagnostics)
-_names_info = [
+    'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3',
+    'ACC_TIME', 'ACC_DEVIATION', 'ACC_ACTION', 'ACC_TRACKING',
+)
+#: ``info``: reward terms and diagnostics.
+INFO_FIELDS = (
     'REWARD', 'R_TIME', 'R_PROGRESS', 'R_DEVIATION', 'R_ACTION', 'R_TILT', 'R_TRACKING',
     'R_SUCCESS', 'R_FAILURE', 'T', 'P', 'ALPHA', 'L_IN', 'U1', 'U2', 'THETA_TIP', 'L_EQ', 'U2_EQ',
     'OMEGA2', 'DEVIATION', 'HOLD', 'SADDLE', 'U_REF', 'TRACK_ERR', 'MODEL_STATUS', 'SUCCESS_TIME',
-    'P_GOAL', 'U2_ABS_MAX', 'KINETIC'
-]
-I_REWARD = 0
-I_R_TIME = 1
-I_R_PROGRESS = 2
-I_R_DEVIATION = 3
-I_R_ACTION = 4
-I_R_TILT = 5
-I_R_TRACKING = 6
-I_R_SUCCESS = 7
-I_R_FAILURE = 8
-I_T = 9
-I_P = 10
-I_ALPHA = 11
-I_L_IN = 12
-I_U1 = 13
-I_U2 = 14
-I_THETA_TIP = 15
-I_L_EQ = 16
-I_U2_EQ = 17
-I_OMEGA2 = 18
-I_DEVIATION = 19
-I_HOLD = 20
-I_SADDLE = 21
-I_U_REF = 22
-I_TRACK_ERR = 23
-I_MODEL_STATUS = 24
-I_SUCCESS_TIME = 25
-I_P_GOAL = 26
-I_U2_ABS_MAX = 27
-I_KINETIC = 28
-NI = len(_names_info)
+    'P_GOAL', 'U2_ABS_MAX', 'KINETIC', 'DAMPING', 'ALPHA_TARGET', 'REF_PERIOD', 'REF_AMP',
+)
+
+
+def _generate(prefix, fields):
+    for i, name in enumerate(fields):
+        globals()[prefix + name] = i
+    return len(fields)
+
+
+NC = _generate("C_", CFG_FIELDS)
+E_QS = _generate("E_", EST_FIELDS)
+E_DYN = E_QS + qs.QS_STATE_SIZE
+NI = _generate("I_", INFO_FIELDS)
 _INFO_RENAME = {"REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
-                "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection"}
+                "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection",
+                "REF_AMP": "reference_amplitude", "REF_PERIOD": "reference_period"}
 #: ``info`` keys in layout order (``reward_<term>`` for the reward terms).
 INFO_KEYS = tuple("reward_" + n[2:].lower() if n.startswith("R_") else
-                  _INFO_RENAME.get(n, n.lower()) for n in _names_info)
+                  _INFO_RENAME.get(n, n.lower()) for n in INFO_FIELDS)
 REWARD_TERMS = ("time", "progress", "deviation", "action", "tilt", "tracking", "success",
                 "failure")
 
 NO = 16  # observation length (meanings in the env docstrings)
-
-OUTCOME_RUNNING = 0
-OUTCOME_SUCCESS = 1
-OUTCOME_EJECTED = 2
-OUTCOME_JUMPED = 3
-OUTCOME_FULLY_INSERTED = 4
-OUTCOME_DIVERGED = 5
-OUTCOME_QS_INVALID = 6
-OUTCOME_INVALID = 7
-OUTCOME_NAMES = ("running", "success", "ejected", "jumped", "fully_inserted", "diverged",
-                 "quasistatic_invalid", "invalid_input")
 
 TWO_PI = 2.0 * math.pi
 
@@ -315,45 +254,73 @@ def reference_deflection(t, amp, period):
 # ============================================================================ reset
 @numba.njit(cache=True)
 def reset_scene(cfg, est, tab, bounds, obs, info):
-    """Start an episode: derived scene quantities (goal load, load range, reference) into
+    """Start an episode: derived scene quantities (load range, reference amplitude) into
     ``cfg``, the unloaded straight rod at rest into ``est``, the first observation into
-    ``obs``. ``cfg[C_ALPHA_START]``, ``cfg[C_ALPHA_TARGET]`` and, for Track,
-    ``cfg[C_REF_PERIOD]`` and ``cfg[C_REF_AMP_FRACTION]`` must be set. Returns 0, or 7 if
-    the scene has no goal (not a valid scene)."""
-    k = cfg[C_K]
+    ``obs``. The Python layer has written the scene: ``cfg[C_ALPHA_START]``,
+    ``cfg[C_ALPHA_TARGET]``, the oracle's goal ``cfg[C_P_GOAL]`` (Restabilize, Tilt: the
+    goal load at the target tilt; Track: the top of the rising loading path) and, for Track,
+    ``cfg[C_U2_TRACK_MAX]``, ``cfg[C_THETA_TRACK_MAX]``, ``cfg[C_REF_PERIOD]`` and
+    ``cfg[C_REF_AMP_FRACTION]`` (from the per-scene cache of :class:`envs.base.EnvConfig`).
+    Returns 0, or ``OUTCOME_INVALID`` if the scene has no goal (not a valid scene)."""
     for i in range(est.shape[0]):
         est[i] = 0.0
     a0 = cfg[C_ALPHA_START]
     task = int(cfg[C_TASK])
-    bad = False
+    pg = cfg[C_P_GOAL]
     if task == TASK_TRACK:
-        th_end, u2m = low_branch_extent(a0, k)
-        cfg[C_THETA_TRACK_MAX] = th_end
-        cfg[C_U2_TRACK_MAX] = u2m
+        u2m = cfg[C_U2_TRACK_MAX]
         cfg[C_REF_AMP] = cfg[C_REF_AMP_FRACTION] * u2m
-        pmax_track = cf.branch_loads(th_end, a0, k)[0]
-        cfg[C_P_GOAL] = pmax_track
-        cfg[C_P_MAX] = min(pmax_track * (1.0 + cfg[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
-        bad = not (u2m > 0.0)
+        cfg[C_P_MAX] = min(pg * (1.0 + cfg[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
+        bad = not (u2m > 0.0 and pg > 0.0)
     else:
-        at = cfg[C_ALPHA_TARGET]
-        pg = goal_load(at, k, cfg[C_STRAIGHT_TOL])
-        cfg[C_P_GOAL] = pg
-        pfull = 1.0 / math.cos(at)
+        pfull = 1.0 / math.cos(cfg[C_ALPHA_TARGET])
         cfg[C_P_MAX] = pg + cfg[C_LOAD_MARGIN] * (pfull - pg)
-        bad = not math.isfinite(pg)
+        bad = not (pg > 0.0 and pg < pfull)
         if task == TASK_TILT and cfg[C_CONTROL_LOAD] == 0.0:
             cfg[C_LOAD_RATE_FIXED] = pg / cfg[C_LOAD_RAMP_TIME]
     est[E_ALPHA] = a0
     est[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
     q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    qs.qs_set_state(0.0, 0.0, a0, k, q)
+    qs.qs_set_state(0.0, 0.0, a0, cfg[C_K], q)
     # the model state (if any) stays zero: straight, l_in = 0, at rest
     for i in range(info.shape[0]):
         info[i] = 0.0
     _observe(cfg, est, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    info[I_P_GOAL] = cfg[C_P_GOAL]
+    _scene_info(cfg, info)
     return OUTCOME_INVALID if bad else 0
+
+
+@numba.njit(cache=True)
+def scene_goal(task, alpha, k, straight_tol):
+    """The oracle's per-scene numbers at tilt ``alpha`` [rad]: ``(p_goal, u2_track_max,
+    theta_track_max)``. Restabilize and Tilt: ``p_goal`` = :func:`goal_load` (``nan`` where
+    the scene has none); Track: ``p_goal`` the load at the end of the rising path
+    (:func:`low_branch_extent`) with its deflection and tip rotation."""
+    if task == TASK_TRACK:
+        th_end, u2m = low_branch_extent(alpha, k)
+        if not (u2m > 0.0):
+            return np.nan, 0.0, 0.0
+        return cf.branch_loads(th_end, alpha, k)[0], u2m, th_end
+    return goal_load(alpha, k, straight_tol), 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def scene_goal_grid(task, alphas, k, straight_tol, out):
+    """:func:`scene_goal` at each tilt of ``alphas`` (n,) into ``out`` (n, 3)."""
+    for i in range(alphas.shape[0]):
+        g, u, th = scene_goal(task, alphas[i], k, straight_tol)
+        out[i, 0] = g
+        out[i, 1] = u
+        out[i, 2] = th
+
+
+@numba.njit(cache=True)
+def _scene_info(cfg, info):
+    info[I_P_GOAL] = cfg[C_P_GOAL]
+    info[I_DAMPING] = cfg[C_DAMP]
+    info[I_ALPHA_TARGET] = cfg[C_ALPHA_TARGET]
+    info[I_REF_PERIOD] = cfg[C_REF_PERIOD]
+    info[I_REF_AMP] = cfg[C_REF_AMP]
 
 
 # ============================================================================ step pieces
@@ -452,6 +419,16 @@ def _tip_velocity(state, model):
 
 
 @numba.njit(cache=True)
+def _accrue(est, slot, amount):
+    """Add ``amount`` (>= 0) to the accumulated normalized penalty ``est[slot]``, capped at
+    1 over the episode; returns the part added (the step's penalty before its weight)."""
+    room = max(1.0 - est[slot], 0.0)
+    take = min(amount, room)
+    est[slot] += take
+    return take
+
+
+@numba.njit(cache=True)
 def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
                  u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic):
     """Reward, success test, observation and info after the physics of one step."""
@@ -480,15 +457,16 @@ def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, 
         if est[E_HOLD] >= cfg[C_HOLD_TIME] - 1e-9 * dt:
             outcome = OUTCOME_SUCCESS
             est[E_SUCCESS_TIME] = t1 - est[E_HOLD]
-    # ---- reward terms
+    # ---- reward terms (module docstring: each accumulated penalty is capped at its weight)
     pg = cfg[C_P_GOAL]
+    step_frac = dt / cfg[C_REWARD_HORIZON]
     r_time = 0.0
     r_progress = 0.0
     r_tilt = 0.0
     r_tracking = 0.0
     u_ref = 0.0
     if task != TASK_TRACK:
-        r_time = -cfg[C_W_TIME] * dt
+        r_time = -cfg[C_W_TIME] * _accrue(est, E_ACC_TIME, step_frac)
         r_progress = cfg[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
         if task == TASK_TILT:
             span = max(cfg[C_ALPHA_HI] - cfg[C_ALPHA_LO], 1e-12)
@@ -498,9 +476,12 @@ def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, 
         u_ref, urd = reference_deflection(t1, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
         err = abs(u2 - u_ref) / cfg[C_REF_AMP]
         est[E_ERR_SUM] += err
-        r_tracking = -cfg[C_W_TRACKING] * err * dt
-    r_dev = -cfg[C_W_DEVIATION] * deviation * dt
-    r_action = -cfg[C_W_ACTION] * a2 * dt
+        r_tracking = -cfg[C_W_TRACKING] * _accrue(est, E_ACC_TRACKING,
+                                                   min(err, 1.0) * step_frac)
+    r_dev = -cfg[C_W_DEVIATION] * _accrue(
+        est, E_ACC_DEVIATION, min(deviation / cfg[C_DEVIATION_SCALE], 1.0) * step_frac)
+    r_action = -cfg[C_W_ACTION] * _accrue(est, E_ACC_ACTION,
+                                          a2 / cfg[C_N_ACTIONS] * step_frac)
     r_success = cfg[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
     r_failure = -cfg[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
     total = r_time + r_progress + r_dev + r_action + r_tilt + r_tracking + r_success + r_failure
@@ -535,6 +516,7 @@ def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, 
     info[I_P_GOAL] = pg
     info[I_U2_ABS_MAX] = est[E_U2_ABS_MAX]
     info[I_KINETIC] = kinetic
+    _scene_info(cfg, info)
     return outcome
 
 
@@ -667,8 +649,10 @@ def step_dyn(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, 
 
 
 # ============================================================================ batches
-@numba.njit(cache=True, parallel=True)
-def step_qs_batch(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
+# Each row loop is written once (a plain Python function over the batch's rows) and compiled
+# twice: with numba.prange in parallel for large batches, and in one thread for small ones,
+# where waking the worker threads costs more than the steps (same arguments, same results).
+def _qs_rows(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
     """:func:`step_qs` over a batch: ``actions`` (B, 2), ``cfg`` (B, NC), ``est`` (B, NE),
     ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
     ``outcome`` (B,) int64; rows with ``skip[b]`` (B,) bool are left alone."""
@@ -677,9 +661,8 @@ def step_qs_batch(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
             outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
 
 
-@numba.njit(cache=True, parallel=True)
-def step_dyn_batch(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
-                   phi_tip, settings, work, obs, info, outcome, skip):
+def _dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+              settings, work, obs, info, outcome, skip):
     """:func:`step_dyn` over a batch (``work`` (B, W), one row per env)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
@@ -688,29 +671,27 @@ def step_dyn_batch(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi
                                         work[b], obs[b], info[b])
 
 
-@numba.njit(cache=True)
-def step_qs_rows(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
-    """:func:`step_qs_batch` in one thread: for small batches, where waking the worker
-    threads costs more than the steps (same arguments, same results)."""
-    for b in range(actions.shape[0]):
-        if not skip[b]:
-            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
-
-
-@numba.njit(cache=True)
-def step_dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
-                  phi_tip, settings, work, obs, info, outcome, skip):
-    """:func:`step_dyn_batch` in one thread (small batches; same arguments, same results)."""
-    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
-    for b in range(actions.shape[0]):
-        if not skip[b]:
-            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
-                                        work[b], obs[b], info[b])
-
-
-@numba.njit(cache=True, parallel=True)
-def reset_batch(mask, cfg, est, tab, bounds, obs, info, outcome):
+def _reset_rows(mask, cfg, est, tab, bounds, obs, info, outcome):
     """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
             outcome[b] = reset_scene(cfg[b], est[b], tab, bounds, obs[b], info[b])
+
+
+def _compile(loop, name, parallel):
+    """``loop`` compiled under its own name (numba's cache files are named by the function's
+    qualified name, so the parallel and the serial compilation must not share one)."""
+    f = types.FunctionType(loop.__code__, loop.__globals__, name, loop.__defaults__,
+                           loop.__closure__)
+    f.__qualname__ = name
+    f.__doc__ = loop.__doc__
+    return numba.njit(cache=True, parallel=parallel)(f)
+
+
+step_qs_batch = _compile(_qs_rows, "step_qs_batch", True)
+step_qs_rows = _compile(_qs_rows, "step_qs_rows", False)
+step_dyn_batch = _compile(_dyn_rows, "step_dyn_batch", True)
+step_dyn_rows = _compile(_dyn_rows, "step_dyn_rows", False)
+reset_rows_parallel = _compile(_reset_rows, "reset_rows_parallel", True)
+reset_rows_serial = _compile(_reset_rows, "reset_rows_serial", False)
+reset_batch = reset_rows_parallel

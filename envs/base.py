@@ -22,7 +22,8 @@ from dynamics.validation import check_choice, check_int, check_real
 
 from . import _kernels as K
 
-__all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES"]
+__all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
+           "check_action", "reward_bounds", "usable_tilts"]
 
 MODELS = ("quasistatic", "modal", "reference", "auto")
 
@@ -31,14 +32,31 @@ REFERENCE_MODES = 16
 REFERENCE_SUBSTEP_SCALE = 0.05
 
 #: Default reward weights per task (keys are the ``reward_<name>`` terms in ``info``).
+#: Each accumulating penalty (time, deviation, action, tracking) totals at most its weight
+#: over an episode and the potential-based terms (progress, tilt) at most theirs, so that a
+#: success (``success`` > the sum of all the others) outranks every failure and time-out
+#: (docs/envs.md, "Reward bound").
 DEFAULT_REWARD_WEIGHTS = {
-    "restabilize": dict(time=1.0, progress=10.0, deviation=10.0, action=0.01, tilt=0.0,
-                        tracking=0.0, success=10.0, failure=10.0),
-    "tilt": dict(time=1.0, progress=10.0, deviation=10.0, action=0.01, tilt=10.0,
-                 tracking=0.0, success=10.0, failure=10.0),
-    "track": dict(time=0.0, progress=0.0, deviation=0.0, action=0.01, tilt=0.0,
-                  tracking=1.0, success=0.0, failure=10.0),
+    "restabilize": dict(time=1.0, progress=1.0, deviation=1.0, action=0.1, tilt=0.0,
+                        tracking=0.0, success=5.0, failure=5.0),
+    "tilt": dict(time=1.0, progress=1.0, deviation=1.0, action=0.1, tilt=1.0,
+                 tracking=0.0, success=5.0, failure=5.0),
+    "track": dict(time=0.0, progress=0.0, deviation=0.0, action=0.1, tilt=0.0,
+                  tracking=1.0, success=0.0, failure=2.0),
 }
+
+
+def reward_bounds(weights, task):
+    """``(success_min, other_max)``: the least return of any successful episode and the
+    largest of any other (failure or time-out), for any action sequence, from the weights
+    (docs/envs.md): ``success_min = w_success + w_progress - w_time - w_deviation -
+    w_action - w_tilt - w_tracking``, ``other_max = w_progress`` (a failure at most
+    ``w_progress - w_failure``). Track has no success: ``success_min = nan``."""
+    w = weights
+    penalties = w["time"] + w["deviation"] + w["action"] + w["tilt"] + w["tracking"]
+    if task == "track":
+        return math.nan, w["progress"]
+    return w["success"] + w["progress"] - penalties, w["progress"]
 
 #: Names of the 13 common observation entries (the last three are task-specific).
 OBS_NAMES = ("p", "p_rate", "alpha", "alpha_rate", "l_in", "u1", "u2", "theta_tip",
@@ -62,50 +80,140 @@ def _pair(name, value, low, high, unit=""):
     return lo, hi
 
 
+#: The arguments of every task (name -> default) and the task-specific ones; any other
+#: keyword, or one of another task, is refused (``ValueError``).
+COMMON_ARGUMENTS = dict(
+    q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05, model="modal", n_modes=4,
+    tolerance=1e-3, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
+    hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
+    reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
+TASK_ARGUMENTS = {
+    "restabilize": {},
+    "tilt": dict(tilt_range=None, max_tilt_rate=math.radians(10.0),
+                 tilt_tol=math.radians(0.5), control_load=True, load_ramp_time=20.0),
+    "track": dict(reference_period=20.0, reference_amplitude=0.6),
+}
+#: The stiffness ratios and inside lengths the tasks support (tested by the fuzz test).
+Q_RANGE = (0.05, 0.95)
+LHAT_RANGE = (0.05, 4.0)
+#: The reward horizon [T0] per task (the registered time limit at dt = 0.05): every
+#: accumulated penalty reaches its full weight only after this long (docs/envs.md).
+REWARD_HORIZON = {"restabilize": 75.0, "tilt": 100.0, "track": 40.0}
+#: The largest tilt spacing [rad] of the per-scene cache of the oracle's goal, and its size.
+SCENE_GRID_STEP = math.radians(0.01)
+SCENE_GRID_MAX = 401
+
+
+def _real(name, value, *args, **kwargs):
+    """:func:`check_real` that refuses strings (``"0.5"`` is not a number here)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
+    return check_real(name, value, *args, **kwargs)
+
+
+def _bool(name, value):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} = {value!r} is not allowed; allowed: True or False")
+
+
+def _scene_goals(task, alphas, k_hat, straight_tol):
+    out = np.empty((len(alphas), 3))
+    K.scene_goal_grid(_TASK_IDS[task], np.asarray(alphas, dtype=float), k_hat, straight_tol,
+                      out)
+    return out
+
+
+def usable_tilts(task, q, straight_tol=0.01):
+    """The tilts [rad] at which a fixed-tilt task (Restabilize, Track) has a goal:
+    ``(lo, hi)`` with ``hi = alpha_max(q)``; below ``lo`` the quasi-static path never bends
+    the rod by ``straight_tol`` (no restabilized goal; Track: no rising path). Found on a grid
+    of 64 tilts and refined by bisection; ``lo`` is moved inward by 1e-6 rad."""
+    from dynamics.equilibrium import alpha_max
+    from dynamics.params import spring_stiffness_from_q
+    from dynamics.quasistatic import ALPHA_MIN
+
+    amax = alpha_max(q).alpha_max
+    k = spring_stiffness_from_q(q)
+    grid = np.linspace(ALPHA_MIN, amax, 64)
+    ok = np.isfinite(_scene_goals(task, grid, k, straight_tol)[:, 0])
+    if not ok[-1]:
+        return None
+    i = len(ok) - 1
+    while i > 0 and ok[i - 1]:
+        i -= 1
+    if i == 0:
+        return ALPHA_MIN, amax
+    a, b = grid[i - 1], grid[i]  # not usable at a, usable at b
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        if np.isfinite(_scene_goals(task, [m], k, straight_tol)[0, 0]):
+            b = m
+        else:
+            a = m
+    return min(b + 1e-6, amax), amax
+
+
 class EnvConfig:
     """Checked arguments and derived constants of one task (shared by single and vector envs).
 
     See the task classes (:class:`envs.restabilize.RestabilizeEnv`, ...) for the arguments.
+    Everything a scene can be is decided here: a configuration whose tilts (or tilt range)
+    leave the usable set is refused with a ``ValueError`` naming the argument and the usable
+    range, so that every later ``reset`` succeeds.
     """
 
-    def __init__(self, task: str, *, q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05,
-                 model="modal", n_modes=4, tolerance=1e-3, max_load_rate=1.0,
-                 max_tilt_rate=math.radians(10.0), reward_weights=None, straight_tol=0.01,
-                 settle_tol=0.01, hold_time=None, validity_tol=0.05, jump_dwell=1.0,
-                 load_margin=0.25, alpha_range=None, tilt_range=None, tilt_tol=math.radians(0.5),
-                 control_load=True, load_ramp_time=20.0, reference_period=20.0,
-                 reference_amplitude=0.6):
+    def __init__(self, task: str, **kwargs):
         from dynamics.equilibrium import alpha_max
         from dynamics.params import spring_stiffness_from_q
         from dynamics.quasistatic import ALPHA_MIN
 
         self.task = check_choice("task", task, tuple(_TASK_IDS))
-        self.q = check_real("q", q, 0.0, 1.0, low_open=True, high_open=True)
+        allowed = dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[self.task])
+        for key in kwargs:
+            if key not in allowed:
+                other = [t for t, a in TASK_ARGUMENTS.items() if key in a]
+                where = (f" (an argument of {', '.join(other)} only)" if other else "")
+                raise ValueError(f"argument {key!r} is not allowed for task {self.task!r}"
+                                 f"{where}; allowed: {sorted(allowed)}")
+        args = dict(allowed, **kwargs)
+        self.given = set(kwargs)
+        q, alpha, lhat = args["q"], args["alpha"], args["lhat"]
+        self.q = _real("q", q, *Q_RANGE)
         self.k_hat = spring_stiffness_from_q(self.q)
         self.alpha_max = alpha_max(self.q).alpha_max
-        self.lhat = check_real("lhat", lhat, 0.0, 4.0, unit="lbar")
-        self.damping = check_real("damping", damping, 0.0, 10.0)
-        self.dt = check_real("dt", dt, 0.0, 1.0, low_open=True, unit="T0")
-        self.model = check_choice("model", model, MODELS)
-        self.n_modes = check_int("n_modes", n_modes, 1, 32)
-        self.tolerance = check_real("tolerance", tolerance, 0.0, low_open=True, unit="lbar")
-        self.max_load_rate = check_real("max_load_rate", max_load_rate, 0.0, 100.0,
-                                        low_open=True, unit="1/T0")
-        self.straight_tol = check_real("straight_tol", straight_tol, 1e-4, 0.1, unit="lbar")
-        self.settle_tol = check_real("settle_tol", settle_tol, 1e-5, 0.5, unit="lbar")
-        self.validity_tol = check_real("validity_tol", validity_tol, 1e-4, 10.0, unit="lbar")
-        self.jump_dwell = check_real("jump_dwell", jump_dwell, 0.0, 100.0, unit="T0")
-        self.load_margin = check_real("load_margin", load_margin, 0.0, 0.9)
+        self.lhat = _real("lhat", lhat, *LHAT_RANGE, unit="lbar")
+        self.damping = _real("damping", args["damping"], 0.0, 10.0)
+        self.dt = _real("dt", args["dt"], 0.0, 1.0, low_open=True, unit="T0")
+        self.model = check_choice("model", args["model"], MODELS)
+        self.n_modes = check_int("n_modes", args["n_modes"], 1, 32)
+        self.tolerance = _real("tolerance", args["tolerance"], 0.0, low_open=True, unit="lbar")
+        self.max_load_rate = _real("max_load_rate", args["max_load_rate"], 0.0, 100.0,
+                                   low_open=True, unit="1/T0")
+        self.straight_tol = _real("straight_tol", args["straight_tol"], 1e-4, 0.1, unit="lbar")
+        self.settle_tol = _real("settle_tol", args["settle_tol"], 1e-5, 0.5, unit="lbar")
+        self.validity_tol = _real("validity_tol", args["validity_tol"], 1e-4, 10.0,
+                                  unit="lbar")
+        self.jump_dwell = _real("jump_dwell", args["jump_dwell"], 0.0, 100.0, unit="T0")
+        self.load_margin = _real("load_margin", args["load_margin"], 0.0, 0.9)
+        self.deviation_scale = _real("deviation_scale", args["deviation_scale"], 1e-4, 10.0,
+                                     low_open=False, unit="lbar")
+        self.reward_horizon = (REWARD_HORIZON[self.task] if args["reward_horizon"] is None else
+                               _real("reward_horizon", args["reward_horizon"], 0.0, 1e6,
+                                     low_open=True, unit="T0"))
+        self.action_delay = check_int("action_delay", args["action_delay"], 0, 100)
         axial_half_period = math.pi * math.sqrt((1.0 + self.lhat) / self.k_hat)
-        self.hold_time = (axial_half_period if hold_time is None else
-                          check_real("hold_time", hold_time, 0.0, 1000.0, unit="T0"))
-        # ---- tilt: the fixed-tilt tasks need alpha <= alpha_max(q), Tilt needs alpha > it
+        self.hold_time = (axial_half_period if args["hold_time"] is None else
+                          _real("hold_time", args["hold_time"], 0.0, 1000.0, unit="T0"))
+        # ---- tilt: the fixed-tilt tasks need a tilt with a goal, at most alpha_max(q);
+        # Tilt a working tilt above alpha_max(q) (with a goal) and a range reaching below it
         amax = self.alpha_max
         amax_deg = math.degrees(amax)
         if self.task == "tilt":
             default_alpha = amax + math.radians(3.0)
-            a = check_real("alpha", default_alpha if alpha is None else alpha, amax, _HALF_PI,
-                           low_open=True, high_open=True, unit="rad")
+            a = _real("alpha", default_alpha if alpha is None else alpha, amax, _HALF_PI,
+                      low_open=True, high_open=True, unit="rad")
+            tilt_range = args["tilt_range"]
             lo, hi = ((a - math.radians(10.0), a) if tilt_range is None else
                       _pair("tilt_range", tilt_range, ALPHA_MIN, _HALF_PI - 1e-6, "rad"))
             lo = max(lo, ALPHA_MIN)
@@ -114,41 +222,58 @@ class EnvConfig:
                     f"tilt_range = ({lo:g}, {hi:g}) rad has no tilt below alpha_max(q = "
                     f"{self.q:g}) = {amax:g} rad ({amax_deg:.3f} deg): the task is infeasible; "
                     f"allowed: tilt_range[0] < {amax:g} rad")
-            self.max_tilt_rate = check_real("max_tilt_rate", max_tilt_rate, 0.0, 10.0,
-                                            low_open=True, unit="rad/T0")
-            self.tilt_tol = check_real("tilt_tol", tilt_tol, 0.0, 0.2, low_open=True, unit="rad")
-            self.control_load = bool(control_load)
-            self.load_ramp_time = check_real("load_ramp_time", load_ramp_time, 0.0, 1e4,
-                                             low_open=True, unit="T0")
+            if not hi >= a:
+                raise ValueError(f"tilt_range[1] = {hi:g} rad is out of range; allowed: >= "
+                                 f"alpha = {a:g} rad (the working tilt)")
+            self.max_tilt_rate = _real("max_tilt_rate", args["max_tilt_rate"], 0.0, 10.0,
+                                       low_open=True, unit="rad/T0")
+            self.tilt_tol = _real("tilt_tol", args["tilt_tol"], 0.0, 0.2, low_open=True,
+                                  unit="rad")
+            self.control_load = _bool("control_load", args["control_load"])
+            self.load_ramp_time = _real("load_ramp_time", args["load_ramp_time"], 0.0, 1e4,
+                                        low_open=True, unit="T0")
+            self.usable_alpha = (math.nextafter(amax, 2.0), hi)
         else:
-            default_alpha = math.radians(20.0) if amax > math.radians(20.0) else 0.75 * amax
-            a = check_real("alpha", default_alpha if alpha is None else alpha, ALPHA_MIN, amax,
-                           unit="rad")
+            usable = usable_tilts(self.task, self.q, self.straight_tol)
+            if usable is None:
+                raise ValueError(f"q = {self.q:g} has no usable tilt for task {self.task!r} "
+                                 f"(straight_tol = {self.straight_tol:g}); allowed: q in "
+                                 f"[{Q_RANGE[0]:g}, {Q_RANGE[1]:g}] with a smaller q")
+            self.usable_alpha = usable
+            u_lo, u_hi = usable
+            if alpha is None:
+                a = next(x for x in (math.radians(20.0), 0.75 * amax, 0.5 * (u_lo + u_hi))
+                         if u_lo <= x <= u_hi)
+            else:
+                a = _real("alpha", alpha, u_lo, u_hi, unit="rad (the tilts with a goal at "
+                          f"q = {self.q:g}, straight_tol = {self.straight_tol:g})")
             lo = hi = a
             self.max_tilt_rate = 0.0
             self.tilt_tol = 0.0
             self.control_load = True
             self.load_ramp_time = 0.0
         self.alpha = a
-        # per-episode randomization of the tilt (alpha_range) must keep the task's rule
+        # per-episode randomization of the tilt (alpha_range) must stay in the usable set
+        alpha_range = args["alpha_range"]
         if alpha_range is None:
             self.alpha_range = (a, a)
         else:
-            if self.task == "tilt":
-                self.alpha_range = _pair("alpha_range", alpha_range, amax + 1e-9, hi, "rad")
-            else:
-                self.alpha_range = _pair("alpha_range", alpha_range, ALPHA_MIN, amax, "rad")
+            u_lo, u_hi = self.usable_alpha
+            unit = (f"rad (usable: the tilts with a goal, at q = {self.q:g}"
+                    + ("; Tilt: above alpha_max, at most tilt_range[1])" if self.task == "tilt"
+                       else ")"))
+            self.alpha_range = _pair("alpha_range", alpha_range, u_lo, u_hi, unit)
         if self.task == "tilt":
             hi = max(hi, self.alpha_range[1])
-            if not self.alpha_range[0] >= lo:
-                raise ValueError(f"alpha_range[0] = {self.alpha_range[0]:g} rad is out of range; "
-                                 f"allowed: >= tilt_range[0] = {lo:g} rad")
         self.tilt_lo, self.tilt_hi = lo, hi
         # ---- Track reference
-        self.reference_period = _pair("reference_period", reference_period, 0.1, 1e4, "T0")
-        self.reference_amplitude = _pair("reference_amplitude", reference_amplitude, 0.01, 0.95)
+        self.reference_period = _pair("reference_period", args.get("reference_period", 20.0),
+                                      0.1, 1e4, "T0")
+        self.reference_amplitude = _pair("reference_amplitude",
+                                         args.get("reference_amplitude", 0.6), 0.01, 0.95)
         # ---- rewards
         w = dict(DEFAULT_REWARD_WEIGHTS[self.task])
+        reward_weights = args["reward_weights"]
         if reward_weights is not None:
             if not isinstance(reward_weights, dict):
                 raise ValueError(f"reward_weights = {reward_weights!r} is not allowed; allowed: a "
@@ -157,7 +282,7 @@ class EnvConfig:
                 if key not in w:
                     raise ValueError(f"reward_weights has the key {key!r}; allowed: "
                                      f"{sorted(w)}")
-                w[key] = check_real(f"reward_weights[{key!r}]", val, 0.0, 1e6)
+                w[key] = _real(f"reward_weights[{key!r}]", val, 0.0, 1e6)
         self.reward_weights = w
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
@@ -173,6 +298,8 @@ class EnvConfig:
             self.n_dyn = 0
             self.work_size = 1
         self.n_est = K.E_DYN + self.n_dyn
+        # ---- the oracle's per-scene goal, cached on a grid of the tilts an episode can have
+        self._build_scene_grid()
         # ---- tables and bounds
         self.p_bound = 1.0 / math.cos(max(self.tilt_hi, self.alpha_range[1]))
         self._table = None
@@ -182,7 +309,63 @@ class EnvConfig:
                            max(self.tilt_hi, self.alpha_range[1]))
         self.action_dim = 2 if (self.task == "tilt" and self.control_load) else 1
         self.bounds = self._bounds()
+        self.observation_noise = self._noise(args["observation_noise"])
         self.cfg_template = self._cfg()
+
+    def _noise(self, value):
+        """``observation_noise``: one standard deviation, or one per observed quantity."""
+        if np.ndim(value) == 0:
+            s = _real("observation_noise", value, 0.0, 10.0)
+            return np.full(K.NO, s)
+        vals = list(value) if not isinstance(value, (str, bytes)) else [value]
+        if len(vals) != K.NO:
+            raise ValueError(f"observation_noise has {len(vals)} entries; allowed: a number "
+                             f"or {K.NO} numbers (one per observed quantity), each in [0, 10]")
+        return np.array([_real(f"observation_noise[{i}]", v, 0.0, 10.0)
+                         for i, v in enumerate(vals)])
+
+    # ------------------------------------------------------------------ scene cache
+    def _build_scene_grid(self):
+        """The oracle's goal on a grid of the target tilts (``alpha_range``): exact for a
+        fixed tilt, else linearly interpolated between tilts at most 0.01 deg apart (checked
+        finite at every node here, so every draw has a goal)."""
+        lo, hi = self.alpha_range
+        n = 1 if hi == lo else min(SCENE_GRID_MAX,
+                                   max(2, int(math.ceil((hi - lo) / SCENE_GRID_STEP)) + 1))
+        alphas = np.linspace(lo, hi, n) if n > 1 else np.array([lo])
+        goals = _scene_goals(self.task, alphas, self.k_hat, self.straight_tol)
+        bad = ~np.isfinite(goals[:, 0])
+        if bad.any():
+            name = "alpha" if n == 1 else "alpha_range"
+            raise ValueError(
+                f"{name} = {self.alpha if n == 1 else self.alpha_range} rad has a tilt without a "
+                f"goal ({alphas[bad][0]:g} rad: the oracle finds no restabilized straight rod "
+                f"there at q = {self.q:g}); allowed: tilts in the usable range "
+                f"[{self.usable_alpha[0]:g}, {self.usable_alpha[1]:g}] rad")
+        self.scene_alphas = alphas
+        self.scene_goals = goals
+        self._scene_a0 = float(alphas[0])
+        self._scene_da = float(alphas[1] - alphas[0]) if n > 1 else 1.0
+
+    def scene_goal(self, alpha):
+        """``(p_goal, u2_track_max, theta_track_max)`` at target tilt ``alpha`` from the
+        cache (interpolated), or computed if ``alpha`` is off its grid (a reset option)."""
+        g = self.scene_goals
+        n = g.shape[0]
+        if n == 1:
+            if alpha == self._scene_a0:
+                return g[0, 0], g[0, 1], g[0, 2]
+        else:
+            x = (alpha - self._scene_a0) / self._scene_da
+            if -1e-9 <= x <= n - 1 + 1e-9:
+                x = min(max(x, 0.0), n - 1.0)
+                i = min(int(x), n - 2)
+                f = x - i
+                r0, r1 = g[i], g[i + 1]
+                return ((1 - f) * r0[0] + f * r1[0], (1 - f) * r0[1] + f * r1[1],
+                        (1 - f) * r0[2] + f * r1[2])
+        out = _scene_goals(self.task, [alpha], self.k_hat, self.straight_tol)[0]
+        return out[0], out[1], out[2]
 
     # ------------------------------------------------------------------ model choice
     def _resolve_model(self):
@@ -249,6 +432,9 @@ class EnvConfig:
         c[K.C_LOAD_MARGIN] = self.load_margin
         c[K.C_REF_PERIOD] = self.reference_period[0]
         c[K.C_REF_AMP_FRACTION] = self.reference_amplitude[0]
+        c[K.C_REWARD_HORIZON] = self.reward_horizon
+        c[K.C_DEVIATION_SCALE] = self.deviation_scale
+        c[K.C_N_ACTIONS] = 2.0 if (self.task == "tilt" and self.control_load) else 1.0
         for name, val in self.reward_weights.items():
             c[getattr(K, "C_W_" + name.upper())] = val
         self._write_table_grid(c)
@@ -305,14 +491,12 @@ class EnvConfig:
         for key in options:
             if key not in allowed:
                 raise ValueError(f"reset option {key!r} is not allowed; allowed: {sorted(allowed)}")
-        amax = self.alpha_max
         if "alpha" in options:
-            if self.task == "tilt":
-                a_lo, a_hi = _pair("alpha", options["alpha"], amax + 1e-9, _HALF_PI - 1e-6, "rad")
-            else:
-                from dynamics.quasistatic import ALPHA_MIN
-
-                a_lo, a_hi = _pair("alpha", options["alpha"], ALPHA_MIN, amax, "rad")
+            u_lo, u_hi = self.usable_alpha
+            if self.task == "tilt":  # the tilt range is fixed at construction
+                u_hi = self.tilt_hi
+            a_lo, a_hi = _pair("alpha", options["alpha"], u_lo, u_hi,
+                               f"rad (the usable tilts at q = {self.q:g})")
         else:
             a_lo, a_hi = self.alpha_range
         alpha = a_lo if a_hi == a_lo else float(rng.uniform(a_lo, a_hi))
@@ -329,16 +513,27 @@ class EnvConfig:
                     damping=damping)
 
     def apply_scene(self, cfg_row, scene):
-        """Write a drawn scene into one row of packed constants (tables grown if needed)."""
+        """Write a drawn scene into one row of packed constants: the tilt (held fixed for the
+        whole episode by the fixed-tilt tasks), the oracle's goal from the scene cache, the
+        reference and the damping (tables grown if needed)."""
         a = scene["alpha"]
         if self.task == "tilt":
-            lo, hi = self.tilt_lo, max(self.tilt_hi, a)
-            cfg_row[K.C_ALPHA_HI] = hi
+            lo, hi = self.tilt_lo, self.tilt_hi
         else:
             lo = hi = a
+        cfg_row[K.C_ALPHA_LO] = lo
+        cfg_row[K.C_ALPHA_HI] = hi
         if not self._table.covers(lo, hi):
             self._ensure_table(lo, hi)
             self._write_table_grid(cfg_row)
+        goal, u2m, th_end = self.scene_goal(a)
+        if not math.isfinite(goal):
+            raise ValueError(f"alpha = {a:g} rad has no goal at q = {self.q:g}; allowed: the "
+                             f"usable tilts [{self.usable_alpha[0]:g}, "
+                             f"{self.usable_alpha[1]:g}] rad")
+        cfg_row[K.C_P_GOAL] = goal
+        cfg_row[K.C_U2_TRACK_MAX] = u2m
+        cfg_row[K.C_THETA_TRACK_MAX] = th_end
         cfg_row[K.C_ALPHA_START] = a
         cfg_row[K.C_ALPHA_TARGET] = a
         cfg_row[K.C_REF_PERIOD] = scene["reference_period"]
@@ -358,6 +553,26 @@ class EnvConfig:
                     tilt_range=(self.tilt_lo, self.tilt_hi), straight_tol=self.straight_tol,
                     settle_tol=self.settle_tol, hold_time=self.hold_time,
                     validity_tol=self.validity_tol, reward_weights=dict(self.reward_weights))
+
+
+def check_action(action, shape):
+    """``action`` as a float64 array of exactly ``shape``, numeric and finite, or a
+    ``ValueError`` naming ``action`` (no reshaping, no truncation, no string parsing)."""
+    if isinstance(action, (str, bytes, dict)):
+        raise ValueError(f"action = {action!r} is not allowed; allowed: an array of shape "
+                         f"{shape} of finite numbers (values outside [-1, 1] are clipped)")
+    arr = np.asarray(action)
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"action = {action!r} (dtype {arr.dtype}) is not numeric; allowed: an "
+                         f"array of shape {shape} of finite numbers")
+    if arr.shape != shape:
+        raise ValueError(f"action has shape {arr.shape}; allowed: {shape} (finite numbers, "
+                         "values outside [-1, 1] are clipped)")
+    arr = arr.astype(np.float64, copy=False)
+    if not np.isfinite(arr).all():
+        raise ValueError(f"action = {arr.tolist()} is not finite; allowed: finite values in "
+                         "[-1, 1] (values outside are clipped)")
+    return arr
 
 
 def _make_info(info_row, outcome: int) -> dict:
@@ -401,6 +616,10 @@ class RodSleeveEnv(_import_gym().Env):
             self._margs = cfg.model_arrays()
             self._work = np.zeros(cfg.work_size)
         self._outcome = K.OUTCOME_INVALID  # until reset
+        self._steps = 0
+        self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
+        self._delay_slot = 0
+        self._noisy = bool(cfg.observation_noise.any())
         self._renderer = None
         self.scene = None
 
@@ -413,10 +632,15 @@ class RodSleeveEnv(_import_gym().Env):
         cfg.apply_scene(self._cfg, self.scene)
         self._tab = cfg.table.tab
         rc = K.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs, self._info)
-        if rc != 0:
-            raise ValueError(f"the scene {self.scene} has no restabilized goal at q = {cfg.q:g} "
-                             "(the oracle found no straight equilibrium on the high branch)")
+        if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
+            raise RuntimeError(f"the scene {self.scene} has no goal at q = {cfg.q:g}")
         self._outcome = K.OUTCOME_RUNNING
+        self._steps = 0
+        if self._delay is not None:
+            self._delay[:] = 0.0
+            self._delay_slot = 0
+        if self._noisy:
+            self._add_noise(self._obs)
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), self._reset_info()
@@ -427,33 +651,42 @@ class RodSleeveEnv(_import_gym().Env):
                     model=self.config.model_kind, n_modes=self.config.model_modes)
 
     def step(self, action):
+        cfg = self.config
         a = self._act
-        try:
-            a[0] = action[0]
-            if self.config.action_dim == 2:
-                a[1] = action[1]
-        except (TypeError, IndexError):
-            a_arr = np.asarray(action, dtype=float).reshape(-1)
-            if a_arr.size != self.config.action_dim:
-                raise ValueError(f"action has {a_arr.size} entries; allowed: "
-                                 f"{self.config.action_dim} in [-1, 1]") from None
-            a[:a_arr.size] = a_arr
-        if not (math.isfinite(a[0]) and math.isfinite(a[1])):
-            raise ValueError(f"action = {action!r} is not finite; allowed: finite values in "
-                             "[-1, 1] (values outside are clipped)")
+        a[:cfg.action_dim] = check_action(action, (cfg.action_dim,))
+        if self._outcome == K.OUTCOME_INVALID:
+            raise RuntimeError("step() called before reset(); call reset() first")
         if self._outcome != K.OUTCOME_RUNNING:
             raise RuntimeError("step() called on a finished episode; call reset() first")
-        if self.config.dynamic:
+        if self._delay is not None:  # apply the action given action_delay steps ago
+            slot = self._delay_slot
+            a_new = a.copy()
+            a[:] = self._delay[slot]
+            self._delay[slot] = a_new
+            self._delay_slot = (slot + 1) % cfg.action_delay
+        if cfg.dynamic:
             out = K.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                              self._work, self._obs, self._info)
         else:
             out = K.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
                             self._info)
         self._outcome = out
+        self._steps += 1
+        if self._noisy:
+            self._add_noise(self._obs)
+        info = _make_info(self._info, out)
+        limit = None if self.spec is None else self.spec.max_episode_steps
+        if out == K.OUTCOME_RUNNING and limit is not None and self._steps >= limit:
+            info["outcome"] = K.OUTCOME_NAMES[K.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
         return (self._obs.copy(), float(self._info[K.I_REWARD]), out != K.OUTCOME_RUNNING,
-                False, _make_info(self._info, out))
+                False, info)
+
+    def _add_noise(self, obs):
+        noise = self.np_random.normal(0.0, 1.0, K.NO) * self.config.observation_noise
+        np.clip(obs + noise, self._bounds[0], self._bounds[1], out=noise)
+        obs[:] = noise
 
     # ------------------------------------------------------------------ state access
     @property

@@ -128,13 +128,20 @@ class Renderer:
             return got
         cfg = self.config
         l_eq = float(q_state[qs.QS_L])
-        if th <= 0.0 or p <= 0.0:
-            s = np.linspace(l_eq, 1.0, _N_SHAPE)
-            x, y = s - l_eq, np.zeros_like(s)
-        else:
+        # the outside part, drawn from the exit; an ejected or fully inserted end state
+        # (l_eq outside (-lhat, 1)) has no oracle shape: a straight stub is drawn there
+        l_eq = min(max(l_eq, -cfg.lhat), 1.0)
+        x = y = None
+        if th > 0.0 and p > 0.0 and -cfg.lhat < l_eq < 1.0:
             eq = Equilibrium(cfg.q, a, p, cfg.lhat, th, l_eq, float(q_state[qs.QS_U1]),
                              float(q_state[qs.QS_U2]), float(q_state[qs.QS_KAPPA]), 0.0, "low")
-            _, x, y = shape(eq, np.linspace(l_eq, 1.0, _N_SHAPE))
+            try:
+                _, x, y = shape(eq, np.linspace(l_eq, 1.0, _N_SHAPE))
+            except ValueError:
+                x = None
+        if x is None:
+            s = np.linspace(l_eq, 1.0, _N_SHAPE)
+            x, y = s - l_eq, np.zeros_like(s)
         if len(self._ghost_cache) > 2048:
             self._ghost_cache.clear()
         self._ghost_cache[key] = (x, y)

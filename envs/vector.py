@@ -30,7 +30,7 @@ from gymnasium.vector.utils import batch_space
 from dynamics.validation import check_int
 
 from . import _kernels as K
-from .base import EnvConfig
+from .base import EnvConfig, check_action
 
 __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
 
@@ -83,6 +83,9 @@ class RodSleeveVectorEnv(VectorEnv):
         self._randomized = (cfg.alpha_range[0] != cfg.alpha_range[1]
                             or cfg.reference_period[0] != cfg.reference_period[1]
                             or cfg.reference_amplitude[0] != cfg.reference_amplitude[1])
+        self._delay = np.zeros((B, cfg.action_delay, 2)) if cfg.action_delay else None
+        self._delay_slot = 0
+        self._noisy = bool(cfg.observation_noise.any())
         self._renderer = None
 
     # ------------------------------------------------------------------ seeding and scenes
@@ -119,13 +122,24 @@ class RodSleeveVectorEnv(VectorEnv):
             for i in rows[:1]:
                 cfg.apply_scene(self._cfg[i], scene)
             self._cfg[rows] = self._cfg[rows[0]]
-        K.reset_batch(mask, self._cfg, self._est, self._tab, self._bounds, self._obs,
-                      self._info, self._outcome)
+        reset = K.reset_rows_parallel if rows.size >= _PARALLEL_FROM else K.reset_rows_serial
+        reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
+              self._outcome)
         bad = mask & (self._outcome != 0)
-        if bad.any():
-            raise ValueError("a drawn scene has no restabilized goal (the oracle found no "
-                             "straight equilibrium on the high branch)")
+        if bad.any():  # not reached: EnvConfig refuses scenes without a goal
+            raise RuntimeError("a drawn scene has no goal")
         self._steps[mask] = 0
+        if self._delay is not None:
+            self._delay[mask] = 0.0
+        if self._noisy:
+            for i in rows:
+                self._add_noise(i)
+
+    def _add_noise(self, i):
+        """Observation noise of sub-env ``i`` from its own generator (as the single env)."""
+        cfg = self.config
+        noise = self._rngs[i].normal(0.0, 1.0, K.NO) * cfg.observation_noise
+        self._obs[i] = np.clip(self._obs[i] + noise, self._bounds[0], self._bounds[1])
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
@@ -140,21 +154,22 @@ class RodSleeveVectorEnv(VectorEnv):
         return self._obs.copy(), self._infos(reset=True)
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float64)
+        if self._rngs is None:
+            raise RuntimeError("step() called before reset(); call reset() first")
         dim = self.config.action_dim
-        if a.shape != (self.num_envs, dim):
-            a = a.reshape(self.num_envs, dim) if a.size == self.num_envs * dim else None
-            if a is None:
-                raise ValueError(f"actions have shape {np.shape(actions)}; allowed: "
-                                 f"({self.num_envs}, {dim})")
-        if not np.isfinite(a).all():
-            raise ValueError("actions contain NaN or infinite entries; allowed: finite values "
-                             "in [-1, 1] (values outside are clipped)")
+        a = check_action(actions, (self.num_envs, dim))
         self._act[:, :dim] = a
         ar = self._autoreset
         if ar.any():
             self._reset_rows(ar)
         self._skip[:] = ar
+        if self._delay is not None:  # apply the actions given action_delay steps ago
+            slot = self._delay_slot
+            given = self._act.copy()
+            self._act[:] = self._delay[:, slot]
+            self._delay[:, slot] = given
+            self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
+            self._delay_slot = (slot + 1) % self.config.action_delay
         if self.config.dynamic:
             step = K.step_dyn_batch if self.num_envs >= _PARALLEL_FROM else K.step_dyn_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
@@ -177,8 +192,12 @@ class RodSleeveVectorEnv(VectorEnv):
         self._steps[ar] = 0
         self._outcome[ar] = 0
         self._autoreset = terminated | truncated
-        return self._obs.copy(), rewards, terminated, truncated, self._infos(reset=False,
-                                                                             fresh=ar)
+        if self._noisy:
+            for i in np.flatnonzero(~ar):
+                self._add_noise(i)
+        infos = self._infos(reset=False, fresh=ar)
+        infos["outcome"][truncated] = K.OUTCOME_TRUNCATED
+        return self._obs.copy(), rewards, terminated, truncated, infos
 
     def _infos(self, reset: bool, fresh=None) -> dict:
         columns = self._info.T.copy()  # one copy; each key a contiguous row of it

@@ -118,7 +118,7 @@ def test_nan_action_and_bad_shapes():
     vec = gymnasium.make_vec("RodSleeve/Restabilize-v0", num_envs=2, model="quasistatic",
                              vectorization_mode="vector_entry_point")
     vec.reset(seed=0)
-    with pytest.raises(ValueError, match="NaN"):
+    with pytest.raises(ValueError, match="action .*not finite"):
         vec.step(np.array([[0.1], [np.nan]]))
 
 
