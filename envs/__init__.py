@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS"]
+__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS", "REWARD_THRESHOLD"]
 
 #: Registered ids and their time limits [control steps].
 MAX_EPISODE_STEPS = {
@@ -32,6 +32,14 @@ MAX_EPISODE_STEPS = {
     "RodSleeve/Track-v0": 800,
 }
 ENV_IDS = tuple(MAX_EPISODE_STEPS)
+#: ``spec.reward_threshold`` of the tasks with a success test: with the default weights a
+#: return above it is a success, and every success returns more (docs/envs.md, "Reward
+#: bound"; tested against :func:`envs.base.reward_bounds`). Track has no success: None.
+REWARD_THRESHOLD = {
+    "RodSleeve/Restabilize-v0": 1.0,
+    "RodSleeve/Tilt-v0": 1.0,
+    "RodSleeve/Track-v0": None,
+}
 
 _ENTRY = {
     "RodSleeve/Restabilize-v0": ("envs.restabilize:RestabilizeEnv",
@@ -43,4 +51,5 @@ _ENTRY = {
 for _id, (_ep, _vep) in _ENTRY.items():
     if _id not in registry:
         register(id=_id, entry_point=_ep, vector_entry_point=_vep,
-                 max_episode_steps=MAX_EPISODE_STEPS[_id])
+                 max_episode_steps=MAX_EPISODE_STEPS[_id],
+                 reward_threshold=REWARD_THRESHOLD[_id])

@@ -259,9 +259,9 @@ class EnvConfig:
             self.alpha_range = (a, a)
         else:
             u_lo, u_hi = self.usable_alpha
-            unit = (f"rad (usable: the tilts with a goal, at q = {self.q:g}"
-                    + ("; Tilt: above alpha_max, at most tilt_range[1])" if self.task == "tilt"
-                       else ")"))
+            unit = (f"rad (the usable tilts at q = {self.q:g}: "
+                    + ("above alpha_max, at most tilt_range[1])" if self.task == "tilt"
+                       else "those with a goal)"))
             self.alpha_range = _pair("alpha_range", alpha_range, u_lo, u_hi, unit)
         if self.task == "tilt":
             hi = max(hi, self.alpha_range[1])
@@ -598,6 +598,21 @@ class RodSleeveEnv(_import_gym().Env):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
     task = "restabilize"
 
+    @property
+    def time_limit(self) -> float:
+        """The step count at which ``info["outcome"]`` reads ``"truncated"``: the registered
+        ``max_episode_steps`` of the task (the env cannot see a ``TimeLimit`` wrapper; set
+        ``env.unwrapped.time_limit`` when overriding ``max_episode_steps`` in ``make``)."""
+        if self._time_limit is not None:
+            return self._time_limit
+        from . import MAX_EPISODE_STEPS
+
+        return MAX_EPISODE_STEPS.get(f"RodSleeve/{self.task.capitalize()}-v0", math.inf)
+
+    @time_limit.setter
+    def time_limit(self, steps):
+        self._time_limit = check_int("time_limit", steps, 1)
+
     def __init__(self, render_mode: str | None = None, **kwargs):
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
@@ -617,6 +632,7 @@ class RodSleeveEnv(_import_gym().Env):
             self._work = np.zeros(cfg.work_size)
         self._outcome = K.OUTCOME_INVALID  # until reset
         self._steps = 0
+        self._time_limit = None
         self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
@@ -675,8 +691,7 @@ class RodSleeveEnv(_import_gym().Env):
         if self._noisy:
             self._add_noise(self._obs)
         info = _make_info(self._info, out)
-        limit = None if self.spec is None else self.spec.max_episode_steps
-        if out == K.OUTCOME_RUNNING and limit is not None and self._steps >= limit:
+        if out == K.OUTCOME_RUNNING and self._steps >= self.time_limit:
             info["outcome"] = K.OUTCOME_NAMES[K.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
