@@ -85,6 +85,8 @@ CFG_FIELDS = (
     'REF_AMP_FRACTION', 'U2_TRACK_MAX', 'THETA_TRACK_MAX', 'W_TIME', 'W_PROGRESS', 'W_DEVIATION',
     'W_ACTION', 'W_TILT', 'W_TRACKING', 'W_SUCCESS', 'W_FAILURE', 'TAB_A0', 'TAB_DA', 'TAB_NA',
     'TAB_P0', 'TAB_DP', 'TAB_NP', 'REWARD_HORIZON', 'DEVIATION_SCALE', 'N_ACTIONS',
+    'ALPHA_DRAW_LO', 'ALPHA_DRAW_HI', 'PERIOD_DRAW_LO', 'PERIOD_DRAW_HI', 'AMP_DRAW_LO',
+    'AMP_DRAW_HI', 'SCENE_A0', 'SCENE_DA', 'SCENE_N', 'FIXED_TILT',
 )
 #: ``est``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
 #: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
@@ -288,6 +290,56 @@ def reset_scene(cfg, est, tab, bounds, obs, info):
     _observe(cfg, est, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     _scene_info(cfg, info)
     return OUTCOME_INVALID if bad else 0
+
+
+@numba.njit(cache=True)
+def _draw(cfg, lo_slot, draws, k):
+    """``(value, k')``: ``cfg[lo]`` if the range ``cfg[lo], cfg[lo + 1]`` is one point,
+    else ``lo + (hi - lo) draws[k]`` (``Generator.uniform``'s formula) and the next draw."""
+    lo = cfg[lo_slot]
+    hi = cfg[lo_slot + 1]
+    if hi == lo:
+        return lo, k
+    return lo + (hi - lo) * draws[k], k + 1
+
+
+@numba.njit(cache=True)
+def reset_drawn(template, scene_tab, draws, cfg, est, tab, bounds, obs, info):
+    """A new episode from the constants ``template`` (NC,) and uniform ``draws`` in [0, 1)
+    (one per randomized range, in the order tilt, reference period, reference amplitude):
+    the scene is drawn, the oracle's goal interpolated in ``scene_tab`` (n, 3) (the cache of
+    :class:`envs.base.EnvConfig`, grid in ``cfg[C_SCENE_*]``), and :func:`reset_scene` run.
+    The same numbers as ``EnvConfig.draw_scene`` + ``apply_scene`` (tested)."""
+    for i in range(cfg.shape[0]):
+        cfg[i] = template[i]
+    alpha, k = _draw(cfg, C_ALPHA_DRAW_LO, draws, 0)
+    period, k = _draw(cfg, C_PERIOD_DRAW_LO, draws, k)
+    amplitude, k = _draw(cfg, C_AMP_DRAW_LO, draws, k)
+    n = int(cfg[C_SCENE_N])
+    if n == 1:
+        i = 0
+        f = 0.0
+    else:
+        x = (alpha - cfg[C_SCENE_A0]) / cfg[C_SCENE_DA]
+        x = min(max(x, 0.0), n - 1.0)
+        i = min(int(x), n - 2)
+        f = x - i
+    if cfg[C_FIXED_TILT] != 0.0:
+        cfg[C_ALPHA_LO] = alpha
+        cfg[C_ALPHA_HI] = alpha
+    if n == 1:
+        cfg[C_P_GOAL] = scene_tab[0, 0]
+        cfg[C_U2_TRACK_MAX] = scene_tab[0, 1]
+        cfg[C_THETA_TRACK_MAX] = scene_tab[0, 2]
+    else:
+        cfg[C_P_GOAL] = (1 - f) * scene_tab[i, 0] + f * scene_tab[i + 1, 0]
+        cfg[C_U2_TRACK_MAX] = (1 - f) * scene_tab[i, 1] + f * scene_tab[i + 1, 1]
+        cfg[C_THETA_TRACK_MAX] = (1 - f) * scene_tab[i, 2] + f * scene_tab[i + 1, 2]
+    cfg[C_ALPHA_START] = alpha
+    cfg[C_ALPHA_TARGET] = alpha
+    cfg[C_REF_PERIOD] = period
+    cfg[C_REF_AMP_FRACTION] = amplitude
+    return reset_scene(cfg, est, tab, bounds, obs, info)
 
 
 @numba.njit(cache=True)
@@ -678,6 +730,15 @@ def _reset_rows(mask, cfg, est, tab, bounds, obs, info, outcome):
             outcome[b] = reset_scene(cfg[b], est[b], tab, bounds, obs[b], info[b])
 
 
+def _reset_drawn_rows(mask, template, scene_tab, draws, cfg, est, tab, bounds, obs, info,
+                      outcome):
+    """:func:`reset_drawn` for the rows with ``mask[b]`` (``draws`` (B, n_draws))."""
+    for b in numba.prange(mask.shape[0]):
+        if mask[b]:
+            outcome[b] = reset_drawn(template, scene_tab, draws[b], cfg[b], est[b], tab,
+                                     bounds, obs[b], info[b])
+
+
 def _compile(loop, name, parallel):
     """``loop`` compiled under its own name (numba's cache files are named by the function's
     qualified name, so the parallel and the serial compilation must not share one)."""
@@ -695,3 +756,5 @@ step_dyn_rows = _compile(_dyn_rows, "step_dyn_rows", False)
 reset_rows_parallel = _compile(_reset_rows, "reset_rows_parallel", True)
 reset_rows_serial = _compile(_reset_rows, "reset_rows_serial", False)
 reset_batch = reset_rows_parallel
+reset_drawn_parallel = _compile(_reset_drawn_rows, "reset_drawn_parallel", True)
+reset_drawn_serial = _compile(_reset_drawn_rows, "reset_drawn_serial", False)

@@ -344,28 +344,29 @@ class EnvConfig:
                 f"[{self.usable_alpha[0]:g}, {self.usable_alpha[1]:g}] rad")
         self.scene_alphas = alphas
         self.scene_goals = goals
+        self._scene_rows = [tuple(map(float, r)) for r in goals]  # fast scalar access
         self._scene_a0 = float(alphas[0])
         self._scene_da = float(alphas[1] - alphas[0]) if n > 1 else 1.0
 
     def scene_goal(self, alpha):
         """``(p_goal, u2_track_max, theta_track_max)`` at target tilt ``alpha`` from the
         cache (interpolated), or computed if ``alpha`` is off its grid (a reset option)."""
-        g = self.scene_goals
-        n = g.shape[0]
+        rows = self._scene_rows
+        n = len(rows)
         if n == 1:
             if alpha == self._scene_a0:
-                return g[0, 0], g[0, 1], g[0, 2]
+                return rows[0]
         else:
             x = (alpha - self._scene_a0) / self._scene_da
             if -1e-9 <= x <= n - 1 + 1e-9:
                 x = min(max(x, 0.0), n - 1.0)
                 i = min(int(x), n - 2)
                 f = x - i
-                r0, r1 = g[i], g[i + 1]
-                return ((1 - f) * r0[0] + f * r1[0], (1 - f) * r0[1] + f * r1[1],
-                        (1 - f) * r0[2] + f * r1[2])
+                g0, u0, t0 = rows[i]
+                g1, u1, t1 = rows[i + 1]
+                return ((1 - f) * g0 + f * g1, (1 - f) * u0 + f * u1, (1 - f) * t0 + f * t1)
         out = _scene_goals(self.task, [alpha], self.k_hat, self.straight_tol)[0]
-        return out[0], out[1], out[2]
+        return float(out[0]), float(out[1]), float(out[2])
 
     # ------------------------------------------------------------------ model choice
     def _resolve_model(self):
@@ -399,6 +400,8 @@ class EnvConfig:
         p_top = 0.995 / math.cos(hi)
         self._table = oracle_table(self.q, self.lhat, lo, hi, p_top)
         self.p_bound = max(self.p_bound, 1.0 / math.cos(hi))
+        if getattr(self, "cfg_template", None) is not None:  # grown by a reset option
+            self._write_table_grid(self.cfg_template)
 
     @property
     def table(self):
@@ -435,6 +438,15 @@ class EnvConfig:
         c[K.C_REWARD_HORIZON] = self.reward_horizon
         c[K.C_DEVIATION_SCALE] = self.deviation_scale
         c[K.C_N_ACTIONS] = 2.0 if (self.task == "tilt" and self.control_load) else 1.0
+        c[K.C_ALPHA_DRAW_LO], c[K.C_ALPHA_DRAW_HI] = self.alpha_range
+        c[K.C_PERIOD_DRAW_LO], c[K.C_PERIOD_DRAW_HI] = self.reference_period
+        c[K.C_AMP_DRAW_LO], c[K.C_AMP_DRAW_HI] = self.reference_amplitude
+        c[K.C_SCENE_A0] = self._scene_a0
+        c[K.C_SCENE_DA] = self._scene_da
+        c[K.C_SCENE_N] = self.scene_goals.shape[0]
+        c[K.C_FIXED_TILT] = 0.0 if self.task == "tilt" else 1.0
+        self.n_draws = sum(int(r[1] != r[0]) for r in
+                           (self.alpha_range, self.reference_period, self.reference_amplitude))
         for name, val in self.reward_weights.items():
             c[getattr(K, "C_W_" + name.upper())] = val
         self._write_table_grid(c)
@@ -486,7 +498,12 @@ class EnvConfig:
         ``reference_period`` [T0] and ``reference_amplitude`` (a number or a range; Track),
         ``damping`` (a number or a range). Ranges are drawn uniformly. Returns a dict.
         """
-        options = {} if options is None else dict(options)
+        if not options:  # the fast path of every autoreset
+            return dict(alpha=self._draw(rng, self.alpha_range),
+                        reference_period=self._draw(rng, self.reference_period),
+                        reference_amplitude=self._draw(rng, self.reference_amplitude),
+                        damping=self.damping)
+        options = dict(options)
         allowed = {"alpha", "reference_period", "reference_amplitude", "damping"}
         for key in options:
             if key not in allowed:
@@ -495,22 +512,29 @@ class EnvConfig:
             u_lo, u_hi = self.usable_alpha
             if self.task == "tilt":  # the tilt range is fixed at construction
                 u_hi = self.tilt_hi
-            a_lo, a_hi = _pair("alpha", options["alpha"], u_lo, u_hi,
-                               f"rad (the usable tilts at q = {self.q:g})")
+            a_range = _pair("alpha", options["alpha"], u_lo, u_hi,
+                            f"rad (the usable tilts at q = {self.q:g})")
         else:
-            a_lo, a_hi = self.alpha_range
-        alpha = a_lo if a_hi == a_lo else float(rng.uniform(a_lo, a_hi))
+            a_range = self.alpha_range
+        alpha = self._draw(rng, a_range)
         per = (_pair("reference_period", options["reference_period"], 0.1, 1e4, "T0")
                if "reference_period" in options else self.reference_period)
-        period = per[0] if per[0] == per[1] else float(rng.uniform(*per))
+        period = self._draw(rng, per)
         amp = (_pair("reference_amplitude", options["reference_amplitude"], 0.01, 0.95)
                if "reference_amplitude" in options else self.reference_amplitude)
-        amplitude = amp[0] if amp[0] == amp[1] else float(rng.uniform(*amp))
+        amplitude = self._draw(rng, amp)
         dm = (_pair("damping", options["damping"], 0.0, 10.0) if "damping" in options
               else (self.damping, self.damping))
-        damping = dm[0] if dm[0] == dm[1] else float(rng.uniform(*dm))
+        damping = self._draw(rng, dm)
         return dict(alpha=alpha, reference_period=period, reference_amplitude=amplitude,
                     damping=damping)
+
+    @staticmethod
+    def _draw(rng, lo_hi):
+        """A uniform draw from ``(lo, hi)`` (``lo`` itself when ``lo == hi``: no draw).
+        ``lo + (hi - lo) u`` is how ``Generator.uniform`` draws, without its call cost."""
+        lo, hi = lo_hi
+        return lo if hi == lo else lo + (hi - lo) * rng.random()
 
     def apply_scene(self, cfg_row, scene):
         """Write a drawn scene into one row of packed constants: the tilt (held fixed for the
@@ -633,6 +657,7 @@ class RodSleeveEnv(_import_gym().Env):
         self._outcome = K.OUTCOME_INVALID  # until reset
         self._steps = 0
         self._time_limit = None
+        self._no_draws = np.zeros(1)
         self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
@@ -643,11 +668,23 @@ class RodSleeveEnv(_import_gym().Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        self.scene = cfg.draw_scene(self.np_random, options)
-        self._cfg[:] = cfg.cfg_template
-        cfg.apply_scene(self._cfg, self.scene)
-        self._tab = cfg.table.tab
-        rc = K.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs, self._info)
+        if not options:  # the fast path: draws and goal in the kernel
+            self._tab = cfg.table.tab
+            draws = self.np_random.random(cfg.n_draws) if cfg.n_draws else self._no_draws
+            rc = K.reset_drawn(cfg.cfg_template, cfg.scene_goals, draws, self._cfg, self._est,
+                               self._tab, self._bounds, self._obs, self._info)
+            c = self._cfg
+            self.scene = dict(alpha=float(c[K.C_ALPHA_START]),
+                              reference_period=float(c[K.C_REF_PERIOD]),
+                              reference_amplitude=float(c[K.C_REF_AMP_FRACTION]),
+                              damping=cfg.damping)
+        else:
+            self.scene = cfg.draw_scene(self.np_random, options)
+            self._cfg[:] = cfg.cfg_template
+            cfg.apply_scene(self._cfg, self.scene)
+            self._tab = cfg.table.tab
+            rc = K.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs,
+                               self._info)
         if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
             raise RuntimeError(f"the scene {self.scene} has no goal at q = {cfg.q:g}")
         self._outcome = K.OUTCOME_RUNNING

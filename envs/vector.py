@@ -83,6 +83,7 @@ class RodSleeveVectorEnv(VectorEnv):
         self._randomized = (cfg.alpha_range[0] != cfg.alpha_range[1]
                             or cfg.reference_period[0] != cfg.reference_period[1]
                             or cfg.reference_amplitude[0] != cfg.reference_amplitude[1])
+        self._draws = np.zeros((B, max(cfg.n_draws, 1)))
         self._delay = np.zeros((B, cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
@@ -108,8 +109,17 @@ class RodSleeveVectorEnv(VectorEnv):
         a range is randomized or reset options were given."""
         cfg = self.config
         rows = np.flatnonzero(mask)
-        self._cfg[rows] = cfg.cfg_template
-        if self._randomized or self._options:
+        parallel = rows.size >= _PARALLEL_FROM
+        if not self._options:  # the fast path: draws in Python, the scene in the kernel
+            if cfg.n_draws:
+                for i in rows:  # one draw per new episode, from the sub-env's generator
+                    self._draws[i] = self._rngs[i].random(cfg.n_draws)
+            self._tab = cfg.table.tab
+            reset = K.reset_drawn_parallel if parallel else K.reset_drawn_serial
+            reset(mask, cfg.cfg_template, cfg.scene_goals, self._draws, self._cfg, self._est,
+                  self._tab, self._bounds, self._obs, self._info, self._outcome)
+        else:
+            self._cfg[rows] = cfg.cfg_template
             for i in rows:  # one draw per new episode (not per step)
                 scene = cfg.draw_scene(self._rngs[i], self._options)
                 cfg.apply_scene(self._cfg[i], scene)
@@ -117,14 +127,9 @@ class RodSleeveVectorEnv(VectorEnv):
                 self._tab = cfg.table.tab
                 for i in range(self.num_envs):
                     cfg._write_table_grid(self._cfg[i])
-        else:
-            scene = cfg.draw_scene(self._rngs[0], None)  # draws nothing: fixed scene
-            for i in rows[:1]:
-                cfg.apply_scene(self._cfg[i], scene)
-            self._cfg[rows] = self._cfg[rows[0]]
-        reset = K.reset_rows_parallel if rows.size >= _PARALLEL_FROM else K.reset_rows_serial
-        reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
-              self._outcome)
+            reset = K.reset_rows_parallel if parallel else K.reset_rows_serial
+            reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
+                  self._outcome)
         bad = mask & (self._outcome != 0)
         if bad.any():  # not reached: EnvConfig refuses scenes without a goal
             raise RuntimeError("a drawn scene has no goal")

@@ -91,7 +91,7 @@ def test_track_open_loop_good_when_slow_worse_when_fast():
     pol = scripted_policy(env)
     slow, _ = _episode(env, pol, options={"reference_period": 40.0})
     fast, _ = _episode(env, pol, options={"reference_period": 5.0})
-    assert slow["outcome"] == "running" and fast["outcome"] == "running"  # truncated, no failure
+    assert slow["outcome"] == "truncated" and fast["outcome"] == "truncated"  # no failure
     assert slow["tracking_error"] <= TRACK_SLOW_MAX
     assert fast["tracking_error"] >= TRACK_FAST_OVER_SLOW * slow["tracking_error"]
 

@@ -1,0 +1,94 @@
+"""Reset cost and random-action throughput of the env layer (issue 12).
+
+``python -m benchmarks.env_resets`` prints, per task and fidelity:
+
+- the cost of one ``env.reset()`` of a single env [us per rod];
+- the cost of the vector env's autoreset [us per rod]: every rod of a 1024-rod vector env
+  reset at once with a randomized tilt (the per-row draw in Python plus the batched kernel);
+- the rod-steps per second of a 1024-rod vector env under zero action (episodes that run to
+  the time limit) and under uniform random actions (episodes that end and autoreset), and
+  their ratio (the issue asks >= 0.3).
+
+Figures depend on the machine and its load: compare the ratios within one run.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["measure_resets", "measure_throughput", "main"]
+
+TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+
+
+def _alpha_range(env_id):
+    return ((28.5, 29.7) if "Tilt" in env_id else (15.0, 25.0))
+
+
+def measure_resets(env_id, model="quasistatic", n_single=2000, num_envs=1024, repeats=20):
+    """``(single_us, vector_us)``: microseconds per rod of a single env's ``reset()`` and of
+    the vector env's reset of all its rows (randomized tilt)."""
+    import gymnasium
+
+    import envs  # noqa: F401
+
+    lo, hi = _alpha_range(env_id)
+    kw = dict(model=model, alpha_range=(math.radians(lo), math.radians(hi)))
+    env = gymnasium.make(env_id, **kw).unwrapped
+    env.reset(seed=0)
+    t0 = time.perf_counter()
+    for i in range(n_single):
+        env.reset()
+    single = (time.perf_counter() - t0) / n_single * 1e6
+    vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                             **kw)
+    vec.reset(seed=0)
+    mask = np.ones(num_envs, dtype=np.bool_)
+    vec._reset_rows(mask)
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        vec._reset_rows(mask)
+    vector = (time.perf_counter() - t0) / (repeats * num_envs) * 1e6
+    return single, vector
+
+
+def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0):
+    """``(zero_action, random_action)`` rod-steps per second of a vector env."""
+    import gymnasium
+
+    import envs  # noqa: F401
+
+    vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                             model=model)
+    rates = []
+    for random in (False, True):
+        vec.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        dim = vec.single_action_space.shape[0]
+        acts = (rng.uniform(-1, 1, (n_steps, num_envs, dim)).astype(np.float32) if random
+                else np.zeros((n_steps, num_envs, dim), dtype=np.float32))
+        vec.step(acts[0])
+        t0 = time.perf_counter()
+        for i in range(1, n_steps):
+            vec.step(acts[i])
+        rates.append((n_steps - 1) * num_envs / (time.perf_counter() - t0))
+    return rates[0], rates[1]
+
+
+def main(models=("quasistatic", "auto", "modal")):
+    print("env, model: reset single [us/rod], vector autoreset [us/rod]; 1024 rods: "
+          "zero-action, random-action rod-steps/s, ratio")
+    for env_id in TASKS:
+        for model in models:
+            single, vector = measure_resets(env_id, model)
+            zero, rand = measure_throughput(env_id, model, n_steps=300 if model ==
+                                            "quasistatic" else 60)
+            print(f"{env_id}, {model}: {single:.1f}, {vector:.1f}; {zero:,.0f}, {rand:,.0f}, "
+                  f"{rand / zero:.2f}", flush=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
