@@ -37,7 +37,7 @@ import numpy as np
 from dynamics import _closed_form as cf
 from dynamics import quasistatic as qs
 from dynamics.integrators import step_rod
-from dynamics.model import RodModel, energies, tip_position
+from dynamics.model import RodModel, _static_newton, energies, tip_position
 
 TASK_RESTABILIZE = 0
 TASK_TILT = 1
@@ -86,14 +86,15 @@ CFG_FIELDS = (
     'W_ACTION', 'W_TILT', 'W_TRACKING', 'W_SUCCESS', 'W_FAILURE', 'TAB_A0', 'TAB_DA', 'TAB_NA',
     'TAB_P0', 'TAB_DP', 'TAB_NP', 'REWARD_HORIZON', 'DEVIATION_SCALE', 'N_ACTIONS',
     'ALPHA_DRAW_LO', 'ALPHA_DRAW_HI', 'PERIOD_DRAW_LO', 'PERIOD_DRAW_HI', 'AMP_DRAW_LO',
-    'AMP_DRAW_HI', 'SCENE_A0', 'SCENE_DA', 'SCENE_N', 'FIXED_TILT',
+    'AMP_DRAW_HI', 'SCENE_A0', 'SCENE_DA', 'SCENE_N', 'FIXED_TILT', 'SETTLE_HOLD',
 )
 #: ``est``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
 #: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
 EST_FIELDS = (
     'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
     'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3',
-    'ACC_TIME', 'ACC_DEVIATION', 'ACC_ACTION', 'ACC_TRACKING',
+    'ACC_TIME', 'ACC_DEVIATION', 'ACC_ACTION', 'ACC_TRACKING', 'MODE', 'SETTLED_TIME',
+    'SWITCHES', 'QS_DELTA', *(f'QS_SAVE{i}' for i in range(qs.QS_STATE_SIZE)),
 )
 #: ``info``: reward terms and diagnostics.
 INFO_FIELDS = (
@@ -101,6 +102,7 @@ INFO_FIELDS = (
     'R_SUCCESS', 'R_FAILURE', 'T', 'P', 'ALPHA', 'L_IN', 'U1', 'U2', 'THETA_TIP', 'L_EQ', 'U2_EQ',
     'OMEGA2', 'DEVIATION', 'HOLD', 'SADDLE', 'U_REF', 'TRACK_ERR', 'MODEL_STATUS', 'SUCCESS_TIME',
     'P_GOAL', 'U2_ABS_MAX', 'KINETIC', 'DAMPING', 'ALPHA_TARGET', 'REF_PERIOD', 'REF_AMP',
+    'DYNAMIC_ACTIVE', 'SWITCHES',
 )
 
 
@@ -114,7 +116,7 @@ NC = _generate("C_", CFG_FIELDS)
 E_QS = _generate("E_", EST_FIELDS)
 E_DYN = E_QS + qs.QS_STATE_SIZE
 NI = _generate("I_", INFO_FIELDS)
-_INFO_RENAME = {"REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
+_INFO_RENAME = {"SWITCHES": "model_switches", "REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
                 "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection",
                 "REF_AMP": "reference_amplitude", "REF_PERIOD": "reference_period"}
 #: ``info`` keys in layout order (``reward_<term>`` for the reward terms).
@@ -600,28 +602,50 @@ def step_qs(action, cfg, est, tab, bounds, obs, info):
     if est[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
     p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    return _qs_physics(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, True)
+
+
+@numba.njit(cache=True)
+def _qs_validity(cfg, tab, a1, p1, du1, du2):
+    """``delta = |d(u1, u2)_eq/dt| / omega_1`` [lbar] (see :func:`step_qs`)."""
+    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    if omega2 > 0.0:
+        return math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
+    return np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
+
+
+@numba.njit(cache=True)
+def _qs_physics(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict):
+    """The quasistatic step after the controls (``strict``: a too fast step ends the
+    episode as ``quasistatic_invalid``)."""
     q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
     u1_old = q[qs.QS_U1]
     u2_old = q[qs.QS_U2]
     l_old = q[qs.QS_L]
     scr = est[E_SCR0:E_SCR0 + 4]
     status = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    dt = cfg[C_DT]
+    delta = _qs_validity(cfg, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
+                         (q[qs.QS_U2] - u2_old) / dt)
+    return _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status,
+                      u2_old, l_old, delta)
+
+
+@numba.njit(cache=True)
+def _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status, u2_old,
+               l_old, delta):
+    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
     outcome = _qs_outcome(status)
     dt = cfg[C_DT]
-    du1 = (q[qs.QS_U1] - u1_old) / dt
-    du2 = (q[qs.QS_U2] - u2_old) / dt
-    omega2 = table_lookup(tab, 0, cfg, a1, p1)
-    if omega2 > 0.0:
-        delta = math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
-    else:
-        delta = np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
-    if outcome == OUTCOME_RUNNING and delta > cfg[C_VALIDITY_TOL]:
+    if strict and outcome == OUTCOME_RUNNING and delta > cfg[C_VALIDITY_TOL]:
         outcome = OUTCOME_QS_INVALID
     settled = delta <= cfg[C_SETTLE_TOL]
     dev = min(delta, 10.0)
+    est[E_QS_DELTA] = delta
     return _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                         q[qs.QS_L], q[qs.QS_U1], q[qs.QS_U2], q[qs.QS_THETA],
-                        (q[qs.QS_L] - l_old) / dt, du2, dev, settled, status, 0.0)
+                        (q[qs.QS_L] - l_old) / dt, (q[qs.QS_U2] - u2_old) / dt, dev, settled,
+                        status, 0.0)
 
 
 @numba.njit(cache=True)
@@ -651,6 +675,12 @@ def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
     if est[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
     p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    return _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+
+
+@numba.njit(cache=True)
+def _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2):
+    """The dynamic step after the controls (see :func:`step_dyn_model`)."""
     n_dyn = 2 * model.phi.shape[0] + 2
     y = est[E_DYN:E_DYN + n_dyn]
     dt = cfg[C_DT]
@@ -688,6 +718,7 @@ def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
     out = _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                        l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin)
     info[I_SADDLE] = saddle
+    info[I_DYNAMIC_ACTIVE] = 1.0
     return out
 
 
@@ -698,6 +729,113 @@ def step_dyn(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, 
     costs microseconds of dispatch; built here inside the compiled code instead)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     return step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+
+
+# ============================================================================ adaptive
+@numba.njit(cache=True)
+def _equilibrium_coordinates(q_out, est, p, alpha, cfg, model, proj, work):
+    """Ritz coordinates ``(l_in, a_1..a_N)`` of the equilibrium near the quasi-static state
+    at load ``p`` and tilt ``alpha``: Newton on ``grad V = 0`` (:mod:`dynamics.model`) from
+    the guess ``l_in = l_eq``, ``theta(xi) = theta_tip (2 xi - xi^2)`` projected on the
+    modes by ``proj`` (N, G). Keeps the guess if Newton fails. Allocates (a switch only)."""
+    qst = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    N, G = proj.shape
+    th_tip = qst[qs.QS_THETA]
+    q_out[0] = qst[qs.QS_L]
+    for j in range(N):
+        acc = 0.0
+        for g in range(G):
+            x = model.xi[g]
+            acc += proj[j, g] * th_tip * (2.0 * x - x * x)
+        q_out[1 + j] = acc
+    trial = q_out.copy()
+    Kmat = np.empty((N + 1, N + 1))
+    grad = np.empty(N + 1)
+    it = _static_newton(trial, p * cfg[C_K], alpha, cfg[C_DYP0:C_DYP0 + 3], model, work,
+                        1e-10, 30, Kmat, grad)
+    if it >= 0:
+        for i in range(N + 1):
+            q_out[i] = trial[i]
+
+
+@numba.njit(cache=True)
+def step_auto_model(action, cfg, est, tab, bounds, model, proj, work, obs, info):
+    """One control step of the adaptive fidelity (``model="auto"``): quasistatic while its
+    validity estimate ``delta`` (:func:`step_qs`) is at most ``validity_tol``; on the first
+    step where it is not, the Ritz model is started from the equilibrium at the step's start
+    with the velocity of the equilibrium under the step's controls, ``(q_eq(p1, a1) -
+    q_eq(p0, a0)) / dt``, and integrated (:func:`step_dyn_model`'s physics); it hands back
+    to the quasistatic model once ``|l_in - l_eq| + |u2 - u2_eq| <= settle_tol`` has held
+    for ``cfg[C_SETTLE_HOLD]`` [T0] and ``delta`` is within ``validity_tol / 2``.
+    ``info["dynamic_active"]`` says which ran this step. Returns the outcome."""
+    if est[E_OUTCOME] != 0.0:
+        return OUTCOME_INVALID
+    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    dt = cfg[C_DT]
+    n = model.phi.shape[0] + 1
+    y = est[E_DYN:E_DYN + 2 * n]
+    qst = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    if est[E_MODE] == 0.0:
+        # the quasistatic step, kept if valid (else undone and the dynamic model started)
+        for i in range(qs.QS_STATE_SIZE):
+            est[E_QS_SAVE0 + i] = qst[i]
+        u1_old = qst[qs.QS_U1]
+        u2_old = qst[qs.QS_U2]
+        l_old = qst[qs.QS_L]
+        status = qs.qs_step(qst, p1, a1, cfg[C_QSP0:C_QSP0 + 3], est[E_SCR0:E_SCR0 + 4])
+        delta = _qs_validity(cfg, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+                             (qst[qs.QS_U2] - u2_old) / dt)
+        if delta <= cfg[C_VALIDITY_TOL] or status != qs.STATUS_OK:
+            out = _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, False,
+                             status, u2_old, l_old, delta)
+            info[I_DYNAMIC_ACTIVE] = 0.0
+            info[I_SWITCHES] = est[E_SWITCHES]
+            return out
+        for i in range(qs.QS_STATE_SIZE):
+            qst[i] = est[E_QS_SAVE0 + i]
+        # switch: the equilibrium at (p0, a0) and its rate under the step's controls
+        q0 = np.empty(n)
+        q1 = np.empty(n)
+        _equilibrium_coordinates(q0, est, p0, a0, cfg, model, proj, work)
+        for i in range(n):
+            q1[i] = q0[i]
+        ok = True
+        trial1 = q1.copy()
+        Kmat = np.empty((n, n))
+        grad = np.empty(n)
+        it = _static_newton(trial1, p1 * cfg[C_K], a1, cfg[C_DYP0:C_DYP0 + 3], model, work,
+                            1e-10, 30, Kmat, grad)
+        ok = it >= 0
+        for i in range(n):
+            y[i] = q0[i]
+            y[n + i] = (trial1[i] - q0[i]) / dt if ok else 0.0
+        est[E_MODE] = 1.0
+        est[E_SETTLED_TIME] = 0.0
+        est[E_SWITCHES] += 1.0
+    u1_old = qst[qs.QS_U1]
+    u2_old = qst[qs.QS_U2]
+    out = _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+    est[E_QS_DELTA] = _qs_validity(cfg, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+                                   (qst[qs.QS_U2] - u2_old) / dt)
+    info[I_DYNAMIC_ACTIVE] = 1.0
+    # settled long enough, and slow enough for the quasistatic model: hand back
+    if info[I_DEVIATION] <= cfg[C_SETTLE_TOL]:
+        est[E_SETTLED_TIME] += dt
+    else:
+        est[E_SETTLED_TIME] = 0.0
+    if (out == OUTCOME_RUNNING and est[E_SETTLED_TIME] >= cfg[C_SETTLE_HOLD] - 1e-9 * dt
+            and est[E_QS_DELTA] <= 0.5 * cfg[C_VALIDITY_TOL]):
+        est[E_MODE] = 0.0
+    info[I_SWITCHES] = est[E_SWITCHES]
+    return out
+
+
+@numba.njit(cache=True)
+def step_auto(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+              settings, proj, work, obs, info):
+    """:func:`step_auto_model` with the model's tables passed as arrays."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    return step_auto_model(action, cfg, est, tab, bounds, model, proj, work, obs, info)
 
 
 # ============================================================================ batches
@@ -721,6 +859,16 @@ def _dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit
         if not skip[b]:
             outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
                                         work[b], obs[b], info[b])
+
+
+def _auto_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+               settings, proj, work, obs, info, outcome, skip):
+    """:func:`step_auto` over a batch (``work`` (B, W), one row per env)."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    for b in numba.prange(actions.shape[0]):
+        if not skip[b]:
+            outcome[b] = step_auto_model(actions[b], cfg[b], est[b], tab, bounds, model, proj,
+                                         work[b], obs[b], info[b])
 
 
 def _reset_rows(mask, cfg, est, tab, bounds, obs, info, outcome):
@@ -755,6 +903,8 @@ step_dyn_batch = _compile(_dyn_rows, "step_dyn_batch", True)
 step_dyn_rows = _compile(_dyn_rows, "step_dyn_rows", False)
 reset_rows_parallel = _compile(_reset_rows, "reset_rows_parallel", True)
 reset_rows_serial = _compile(_reset_rows, "reset_rows_serial", False)
+step_auto_batch = _compile(_auto_rows, "step_auto_batch", True)
+step_auto_rows = _compile(_auto_rows, "step_auto_rows", False)
 reset_batch = reset_rows_parallel
 reset_drawn_parallel = _compile(_reset_drawn_rows, "reset_drawn_parallel", True)
 reset_drawn_serial = _compile(_reset_drawn_rows, "reset_drawn_serial", False)

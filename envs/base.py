@@ -84,7 +84,7 @@ def _pair(name, value, low, high, unit=""):
 #: keyword, or one of another task, is refused (``ValueError``).
 COMMON_ARGUMENTS = dict(
     q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05, model="modal", n_modes=4,
-    tolerance=1e-3, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
+    tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
     hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
     reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
 TASK_ARGUMENTS = {
@@ -115,6 +115,15 @@ def _bool(name, value):
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     raise ValueError(f"{name} = {value!r} is not allowed; allowed: True or False")
+
+
+def _modal_projection(model):
+    """``(N, G)``: the weighted least-squares map from a rotation field at the model's
+    quadrature nodes to its modal coefficients (the adaptive model's starting guess)."""
+    phi = np.asarray(model.phi)
+    w = np.asarray(model.weights)
+    gram = (phi * w) @ phi.T
+    return np.ascontiguousarray(np.linalg.solve(gram, phi * w))
 
 
 def _scene_goals(task, alphas, k_hat, straight_tol):
@@ -287,12 +296,14 @@ class EnvConfig:
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
         self.dynamic = self.model_kind != "quasistatic"
+        self.adaptive = self.model_kind == "auto"
         if self.dynamic:
             from dynamics.model import make_model, make_work, state_size
 
             self.rod_model = make_model(self.model_modes, substep_scale=self.substep_scale)
             self.n_dyn = state_size(self.model_modes)
             self.work_size = make_work(self.rod_model).shape[0]
+            self.projection = _modal_projection(self.rod_model)
         else:
             self.rod_model = None
             self.n_dyn = 0
@@ -378,11 +389,14 @@ class EnvConfig:
             return "modal", self.n_modes, DEFAULT_SETTINGS["substep_scale"]
         if self.model == "reference":
             return "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
-        from .fidelity import choose_model
+        # "auto": the adaptive model; its dynamic part is the cheapest dynamic model whose
+        # measured error meets the tolerance (envs/fidelity.py)
+        from .fidelity import choose_model, load_table
 
+        rows = [r for r in load_table()[0] if r["model"] != "quasistatic"]
         choice = choose_model(self.tolerance, dt=self.dt,
-                              ramp_time=self._fastest_ramp_time())
-        return choice.kind, choice.n_modes, choice.substep_scale
+                              ramp_time=self._fastest_ramp_time(), rows=rows)
+        return "auto", choice.n_modes, choice.substep_scale
 
     def _fastest_ramp_time(self):
         """The shortest time [T0] in which the action can ramp the load to ``1/cos(alpha)``."""
@@ -445,6 +459,7 @@ class EnvConfig:
         c[K.C_SCENE_DA] = self._scene_da
         c[K.C_SCENE_N] = self.scene_goals.shape[0]
         c[K.C_FIXED_TILT] = 0.0 if self.task == "tilt" else 1.0
+        c[K.C_SETTLE_HOLD] = self.hold_time
         self.n_draws = sum(int(r[1] != r[0]) for r in
                            (self.alpha_range, self.reference_period, self.reference_amplitude))
         for name, val in self.reward_weights.items():
@@ -582,6 +597,12 @@ class EnvConfig:
 def check_action(action, shape):
     """``action`` as a float64 array of exactly ``shape``, numeric and finite, or a
     ``ValueError`` naming ``action`` (no reshaping, no truncation, no string parsing)."""
+    if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
+        total = float(action.sum())  # finite iff every entry is (else checked exactly)
+        if total - total == 0.0 or np.isfinite(action).all():
+            return action
+        raise ValueError(f"action = {action.tolist()} is not finite; allowed: finite values "
+                         "in [-1, 1] (values outside are clipped)")
     if isinstance(action, (str, bytes, dict)):
         raise ValueError(f"action = {action!r} is not allowed; allowed: an array of shape "
                          f"{shape} of finite numbers (values outside [-1, 1] are clipped)")
@@ -717,7 +738,10 @@ class RodSleeveEnv(_import_gym().Env):
             a[:] = self._delay[slot]
             self._delay[slot] = a_new
             self._delay_slot = (slot + 1) % cfg.action_delay
-        if cfg.dynamic:
+        if cfg.adaptive:
+            out = K.step_auto(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+                              cfg.projection, self._work, self._obs, self._info)
+        elif cfg.dynamic:
             out = K.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                              self._work, self._obs, self._info)
         else:
@@ -761,6 +785,8 @@ class RodSleeveEnv(_import_gym().Env):
         return self._est[K.E_QS:K.E_QS + QS_STATE_SIZE].copy()
 
     def model_state(self) -> np.ndarray | None:
+        """The Ritz model's packed state (``None`` for the quasistatic fidelity; with
+        ``model="auto"`` it is meaningful only while ``info["dynamic_active"]``)."""
         return self._est[K.E_DYN:].copy() if self.config.dynamic else None
 
     # ------------------------------------------------------------------ rendering

@@ -161,7 +161,7 @@ class Renderer:
         alpha = float(est_row[K.E_ALPHA])
         lhat = cfg.lhat
         qst = est_row[K.E_QS:K.E_QS + qs.QS_STATE_SIZE]
-        if cfg.dynamic:
+        if cfg.dynamic and not (cfg.adaptive and est_row[K.E_MODE] == 0.0):
             y_state = est_row[K.E_DYN:]
             l_in = float(y_state[0])
         else:

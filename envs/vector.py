@@ -175,7 +175,12 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[:, slot] = given
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
-        if self.config.dynamic:
+        if self.config.adaptive:
+            step = K.step_auto_batch if self.num_envs >= _PARALLEL_FROM else K.step_auto_rows
+            step(self._act, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+                 self.config.projection, self._work, self._obs, self._info, self._outcome,
+                 self._skip)
+        elif self.config.dynamic:
             step = K.step_dyn_batch if self.num_envs >= _PARALLEL_FROM else K.step_dyn_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
                              *self._margs, self._work, self._obs, self._info, self._outcome,

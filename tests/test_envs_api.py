@@ -225,5 +225,6 @@ def test_auto_picks_the_cheapest_model_within_tolerance(monkeypatch):
     c = pick(1e-3)
     assert (c.n_modes, c.substep_scale, c.error) == (4, 0.05, 3e-4)  # worst scene counts
     assert pick(1e-5).kind == "reference"
+    # model="auto" is the adaptive model; its dynamic part is the cheapest dynamic row
     env = gymnasium.make("RodSleeve/Restabilize-v0", model="auto", tolerance=0.05)
-    assert env.unwrapped.config.model_kind == "modal" and env.unwrapped.config.model_modes == 3
+    assert env.unwrapped.config.model_kind == "auto" and env.unwrapped.config.model_modes == 3

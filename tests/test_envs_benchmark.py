@@ -11,6 +11,8 @@ import pytest
 import envs
 from envs import _kernels as kernels
 from envs.base import DEFAULT_REWARD_WEIGHTS, reward_bounds, usable_tilts
+from tolerances import (ENV_AUTO_START_VS_QUASISTATIC, ENV_AUTO_START_VS_STATIC,
+                        ENV_SCENE_CACHE_GOAL)
 
 RESTABILIZE, TILT, TRACK = envs.ENV_IDS
 DEG = math.pi / 180.0
@@ -136,7 +138,7 @@ def test_scene_cache_interpolates_the_oracle_goal():
     for seed in range(5):
         _, info = env.reset(seed=seed)
         exact = kernels.goal_load(info["scene"]["alpha"], cfg.k_hat, cfg.straight_tol)
-        assert info["p_goal"] == pytest.approx(exact, abs=1e-7)
+        assert info["p_goal"] == pytest.approx(exact, abs=ENV_SCENE_CACHE_GOAL)
 
 
 # ----------------------------------------------------------------------------- fuzz
@@ -437,3 +439,79 @@ def test_observation_noise_is_seeded_and_has_its_standard_deviation():
     assert np.all(d[:, np.arange(16) != 6] == 0.0)
     assert d[:, 6].std() == pytest.approx(0.01, rel=0.15)
     assert abs(d[:, 6].mean()) < 3 * 0.01 / math.sqrt(400)
+
+
+# ----------------------------------------------------------------------------- adaptive auto
+def test_auto_on_a_slow_schedule_is_the_quasistatic_model_bit_for_bit():
+    from envs.policies import scripted_policy
+
+    runs = []
+    for model in ("quasistatic", "auto"):
+        env = gymnasium.make(RESTABILIZE, model=model)
+        pol = scripted_policy(env)
+        obs, _ = env.reset(seed=0)
+        rows = []
+        while True:
+            obs, r, te, tr, info = env.step(pol(obs))
+            rows.append(np.concatenate([obs, [r]]))
+            if te or tr:
+                break
+        runs.append((np.array(rows), info))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert runs[1][1]["outcome"] == "success" and runs[1][1]["model_switches"] == 0
+
+
+def test_auto_switches_to_the_dynamic_model_and_back():
+    env = gymnasium.make(RESTABILIZE, model="auto")
+    infos = _run(env, [[0.02]] * 20 + [[0.6]] * 6 + [[0.0]] * 400, options={"damping": 1.0})
+    active = np.array([i["dynamic_active"] for i in infos])
+    assert not active[:20].any()  # slow: quasistatic
+    assert active[20:26].all()  # too fast for it: the dynamic model runs
+    assert infos[-1]["model_switches"] == 1
+    back = int(np.argmax(active[26:] == 0)) + 26
+    assert back > 26 and not active[back:].any()  # settled: quasistatic again
+    # while dynamic, the rod rings about the oracle's state; before the hand-back it settled
+    assert max(i["deviation"] for i in infos[20:back]) > 0.01
+    assert infos[back - 1]["deviation"] <= env.unwrapped.config.settle_tol
+
+
+def test_auto_starts_the_dynamic_model_at_the_equilibrium():
+    from dynamics.model import make_params, solve_static
+
+    env = gymnasium.make(RESTABILIZE, model="auto")
+    raw = env.unwrapped
+    cfg = raw.config
+    _run(env, [[0.02]] * 20)  # quasistatic to p = 0.02
+    p, alpha = raw._est[kernels.E_P], raw._est[kernels.E_ALPHA]
+    n = cfg.model_modes + 1
+    q = np.empty(n)
+    model = cfg.rod_model
+    kernels._equilibrium_coordinates(q, raw._est, p, alpha, raw._cfg, model, cfg.projection,
+                                     np.zeros(cfg.work_size))
+    ref = solve_static(model, make_params(cfg.q, cfg.lhat, cfg.damping), p, alpha)
+    np.testing.assert_allclose(q, ref.state[:n], atol=ENV_AUTO_START_VS_STATIC)
+    qst = raw.quasistatic_state()
+    from dynamics import quasistatic as qs
+
+    # and it is the quasi-static state, in the Ritz basis
+    assert abs(q[0] - qst[qs.QS_L]) < ENV_AUTO_START_VS_QUASISTATIC
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_random_actions_on_auto_last_as_long_as_on_modal(env_id):
+    lengths = {}
+    for model in ("auto", "quasistatic"):
+        env = gymnasium.make(env_id, model=model)
+        env.action_space.seed(1)
+        n_steps = []
+        for ep in range(15):
+            env.reset(seed=ep)
+            n = 0
+            while True:
+                _, _, te, tr, _ = env.step(env.action_space.sample())
+                n += 1
+                if te or tr:
+                    break
+            n_steps.append(n)
+        lengths[model] = np.median(n_steps)
+    assert lengths["auto"] >= 20 and lengths["auto"] >= 20 * lengths["quasistatic"]

@@ -179,3 +179,15 @@ BENCH_SUBSTEP_FACTOR_TWO_HALVINGS = 8.0
 #: without substeps (h = dt), dt 0.05 -> 0.025 on fast_ramp and ejecting (measured 8.4x and
 #: 7.9x).
 BENCH_DT_FACTOR_LAST_HALVING = 4.0
+
+# --- envs, benchmark-grade tasks (issue 12) -------------------------------------------------
+#: the adaptive model's starting equilibrium (its Newton solve) against solve_static [Ritz
+#: coordinates]: both converge to 1e-10 on the same equations.
+ENV_AUTO_START_VS_STATIC = 1e-8
+#: the same equilibrium's exit coordinate against the closed-form quasi-static one [lbar]:
+#: the Ritz discretization error of the auto model's dynamic part (N = 3; measured 1.6e-3 at
+#: p = 0.02, q = 0.3, alpha = 20 deg).
+ENV_AUTO_START_VS_QUASISTATIC = 5e-3
+#: the per-scene cache of the goal load against the oracle at the drawn tilt (linear
+#: interpolation on a 0.01 deg grid; measured below 1e-8).
+ENV_SCENE_CACHE_GOAL = 1e-7
