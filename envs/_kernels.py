@@ -17,7 +17,9 @@ state (8 entries from ``E_QS``, :mod:`dynamics.quasistatic`) and the model state
 ``cfg[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
 equilibrium, ``tab[1]`` the tip rotation of the first unstable equilibrium (the saddle that
 bounds its basin; ``inf`` where there is none).
-``bounds`` (2, NO): observation bounds; ``obs`` (NO,) float32; ``info`` (NI,): reward terms
+``bounds`` (3, NO): the raw observation bounds (rows 0, 1) and the scales (row 2, powers of
+two): ``obs[i] = clip(value_i, bounds[0, i], bounds[1, i]) / bounds[2, i]`` as float32;
+``obs`` (NO,) float32; ``info`` (NI,): reward terms
 and diagnostics, layout ``I_*``.
 
 Outcomes (return value; ``OUTCOME_*``): 0 running, 1 success, and the failures 2 ejected,
@@ -420,7 +422,7 @@ def _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u
     vals = (est[E_P], est[E_PRATE], est[E_ALPHA], est[E_ARATE], l_in, u1, u2, theta_tip,
             l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
     for i in range(13):
-        obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]))
+        obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]) / bounds[2, i])
     t = est[E_T]
     hold = est[E_HOLD] / cfg[C_HOLD_TIME] if cfg[C_HOLD_TIME] > 0.0 else 0.0
     if task == TASK_RESTABILIZE:
@@ -437,9 +439,9 @@ def _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u
         g0 = ur
         g1 = un
         g2 = urd
-    obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]))
-    obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]))
-    obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]))
+    obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]) / bounds[2, 13])
+    obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]) / bounds[2, 14])
+    obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]) / bounds[2, 15])
 
 
 @numba.njit(cache=True)

@@ -23,7 +23,7 @@ from dynamics.validation import check_choice, check_int, check_real
 from . import _kernels as K
 
 __all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
-           "check_action", "reward_bounds", "usable_tilts"]
+           "check_action", "observation_scales", "reward_bounds", "usable_tilts"]
 
 MODELS = ("quasistatic", "modal", "reference", "auto")
 
@@ -102,6 +102,34 @@ REWARD_HORIZON = {"restabilize": 75.0, "tilt": 100.0, "track": 40.0}
 #: The largest tilt spacing [rad] of the per-scene cache of the oracle's goal, and its size.
 SCENE_GRID_STEP = math.radians(0.01)
 SCENE_GRID_MAX = 401
+
+
+def _pow2(x):
+    """The power of two nearest to ``x`` > 0 (a scale that float32 divides exactly)."""
+    return 2.0 ** round(math.log2(x))
+
+
+#: The observation scales shared by every task (entries 0..12) and each task's last three,
+#: as powers of two; ``None`` marks the rate scales that follow the action's rates.
+_COMMON_SCALES = (1.0, None, 0.5, None, 1.0, 0.25, 0.25, 1.0, 1.0, 2.0, 1.0, 0.25, 0.125)
+_TASK_SCALES = {"restabilize": (1.0, 1.0, None), "tilt": (0.5, 1.0, 1.0),
+                "track": (0.25, 0.25, 0.125)}
+
+
+def observation_scales(task, *, max_load_rate=1.0, max_tilt_rate=math.radians(10.0),
+                       reward_horizon=None):
+    """(NO,) the scale of each observed quantity: ``obs = clipped raw value / scale``, so that
+    the observation is of order one (docs/envs.md lists them). Powers of two, so that
+    ``obs * scale`` is the raw float32 value exactly: the load rate's is the power of two
+    nearest ``max_load_rate``, the tilt rate's nearest ``max_tilt_rate`` (Tilt; else 1), the
+    time's (Restabilize) nearest the reward horizon [T0]."""
+    check_choice("task", task, tuple(_TASK_IDS))
+    scales = list(_COMMON_SCALES) + list(_TASK_SCALES[task])
+    scales[1] = _pow2(max_load_rate)
+    scales[3] = _pow2(max_tilt_rate) if task == "tilt" else 1.0
+    if task == "restabilize":
+        scales[15] = _pow2(REWARD_HORIZON[task] if reward_horizon is None else reward_horizon)
+    return np.array(scales, dtype=float)
 
 
 def _real(name, value, *args, **kwargs):
@@ -320,6 +348,10 @@ class EnvConfig:
                            max(self.tilt_hi, self.alpha_range[1]))
         self.action_dim = 2 if (self.task == "tilt" and self.control_load) else 1
         self.bounds = self._bounds()
+        #: the observation space's bounds: the raw bounds divided by the scales (float32)
+        self.obs_scale = self.bounds[2].copy()
+        self.obs_low = (self.bounds[0] / self.obs_scale).astype(np.float32)
+        self.obs_high = (self.bounds[1] / self.obs_scale).astype(np.float32)
         self.observation_noise = self._noise(args["observation_noise"])
         self.cfg_template = self._cfg()
 
@@ -477,7 +509,9 @@ class EnvConfig:
         c[K.C_TAB_NP] = npnt
 
     def _bounds(self):
-        b = np.zeros((2, K.NO))
+        """(3, NO): raw lower and upper bounds of each observed quantity (values are clipped
+        to them) and its scale (:func:`observation_scales`)."""
+        b = np.zeros((3, K.NO))
         lh = self.lhat
         rp = self.max_load_rate
         ra = max(self.max_tilt_rate, 1e-6)
@@ -494,13 +528,15 @@ class EnvConfig:
         for i, (lo, hi) in enumerate(common + extra):
             b[0, i] = lo
             b[1, i] = hi
+        b[2] = observation_scales(self.task, max_load_rate=self.max_load_rate,
+                                  max_tilt_rate=self.max_tilt_rate,
+                                  reward_horizon=self.reward_horizon)
         return b
 
     def spaces(self):
         from gymnasium import spaces
 
-        obs = spaces.Box(self.bounds[0].astype(np.float32), self.bounds[1].astype(np.float32),
-                         dtype=np.float32)
+        obs = spaces.Box(self.obs_low, self.obs_high, dtype=np.float32)
         act = spaces.Box(-1.0, 1.0, shape=(self.action_dim,), dtype=np.float32)
         return obs, act
 
@@ -761,7 +797,7 @@ class RodSleeveEnv(_import_gym().Env):
 
     def _add_noise(self, obs):
         noise = self.np_random.normal(0.0, 1.0, K.NO) * self.config.observation_noise
-        np.clip(obs + noise, self._bounds[0], self._bounds[1], out=noise)
+        np.clip(obs + noise, self.config.obs_low, self.config.obs_high, out=noise)
         obs[:] = noise
 
     # ------------------------------------------------------------------ state access

@@ -35,6 +35,11 @@ def _config(env):
     return env.unwrapped.config
 
 
+def _raw(cfg, obs):
+    """The raw observed values (a list of floats) of a scaled observation."""
+    return (np.asarray(obs, dtype=np.float64) * cfg.obs_scale).tolist()
+
+
 class ConstantRampPolicy:
     """``action = [load]`` (or ``[load, tilt]`` for Tilt with load control), constant."""
 
@@ -92,7 +97,8 @@ class OracleRampPolicy:
         return self.lag * om / max(s, 1e-6)
 
     def __call__(self, obs):
-        p, alpha, omega2, p_goal = float(obs[0]), float(obs[2]), float(obs[12]), float(obs[13])
+        o = _raw(self.cfg, obs)
+        p, alpha, omega2, p_goal = o[0], o[2], o[12], o[13]
         if p >= p_goal * (1.0 + self.overshoot):
             return np.zeros(1, dtype=np.float32)
         r = min(self.rate(p, alpha, omega2, p_goal), self.approach_rate(p, p_goal))
@@ -120,8 +126,9 @@ class TiltSchedulePolicy:
 
     def __call__(self, obs):
         cfg = self.cfg
-        p, alpha, omega2 = float(obs[0]), float(obs[2]), float(obs[12])
-        alpha0, p_goal = float(obs[13]), float(obs[14])
+        o = _raw(cfg, obs)
+        p, alpha, omega2 = o[0], o[2], o[12]
+        alpha0, p_goal = o[13], o[14]
         tol = 1e-6
         load = 0.0
         if p < p_goal * (1.0 + 0.5 * self.ramp.overshoot):
@@ -149,7 +156,8 @@ class TrackOpenLoopPolicy:
 
     def __call__(self, obs):
         cfg = self.cfg
-        p, alpha, u_next = float(obs[0]), float(obs[2]), float(obs[14])
+        o = _raw(cfg, obs)
+        p, alpha, u_next = o[0], o[2], o[14]
         if self._alpha != alpha:
             self._alpha = alpha
             self._theta_end = K.low_branch_extent(alpha, cfg.k_hat)[0]

@@ -144,7 +144,7 @@ class RodSleeveVectorEnv(VectorEnv):
         """Observation noise of sub-env ``i`` from its own generator (as the single env)."""
         cfg = self.config
         noise = self._rngs[i].normal(0.0, 1.0, K.NO) * cfg.observation_noise
-        self._obs[i] = np.clip(self._obs[i] + noise, self._bounds[0], self._bounds[1])
+        self._obs[i] = np.clip(self._obs[i] + noise, cfg.obs_low, cfg.obs_high)
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):

@@ -155,7 +155,8 @@ def test_bad_reset_options():
     with pytest.raises(ValueError, match="alpha"):
         env.reset(options={"alpha": math.radians(40.0)})
     obs, info = env.reset(seed=0, options={"alpha": 0.3})
-    assert obs[2] == pytest.approx(0.3, abs=1e-7) and info["alpha"] == 0.3
+    scale = env.unwrapped.config.obs_scale[2]
+    assert obs[2] * scale == pytest.approx(0.3, abs=1e-7) and info["alpha"] == 0.3
 
 
 def test_reward_terms_in_info_sum_to_reward():

@@ -39,11 +39,12 @@ def test_drawn_tilt_acts_for_the_whole_episode(model):
         obs, info = env.reset(seed=seed)
         a = info["scene"]["alpha"]
         drawn.append(a)
-        assert obs[2] == np.float32(a)
+        scale = np.float32(env.unwrapped.config.obs_scale[2])
+        assert obs[2] * scale == np.float32(a)
         for _ in range(40):
             obs, _, te, _, step_info = env.step(np.array([0.02], dtype=np.float32))
             assert step_info["alpha"] == a and step_info["alpha_target"] == a
-            assert obs[2] == np.float32(a)
+            assert obs[2] * scale == np.float32(a)
     assert np.ptp(drawn) > 0.2 * DEG
 
 
@@ -437,7 +438,7 @@ def test_observation_noise_is_seeded_and_has_its_standard_deviation():
     np.testing.assert_array_equal(obs[0], obs[1])  # same seed, same noise
     d = obs[0] - obs[2]
     assert np.all(d[:, np.arange(16) != 6] == 0.0)
-    assert d[:, 6].std() == pytest.approx(0.01, rel=0.15)
+    assert d[:, 6].std() == pytest.approx(0.01, rel=0.15)  # in observation units
     assert abs(d[:, 6].mean()) < 3 * 0.01 / math.sqrt(400)
 
 

@@ -77,6 +77,10 @@ class NumpyPolicy:
             self.act_low = z["act_low"].astype(np.float32)
             self.act_high = z["act_high"].astype(np.float32)
             self.meta = json.loads(str(z["meta"]))
+            # policies exported before the env scaled its observations (issue 12) saw the
+            # raw values: map the scaled observation back (an exact power-of-two product)
+            self.raw_obs = "obs_units" not in z.files
+        self.obs_scale = self._raw_obs_scale() if self.raw_obs else None
         for a in self.activations:
             if a not in _ACTIVATIONS:
                 raise ValueError(
@@ -86,9 +90,22 @@ class NumpyPolicy:
         self.obs_dim = self.weights[0].shape[1]
         self.act_dim = self.weights[-1].shape[0]
 
+    def _raw_obs_scale(self):
+        """The env's observation scales for the policy's training scene (raw-obs files)."""
+        from envs.base import observation_scales
+
+        from .factory import env_slug
+
+        kw = dict((self.meta.get("config") or {}).get("env_kwargs") or {})
+        keys = ("max_load_rate", "max_tilt_rate", "reward_horizon")
+        return observation_scales(env_slug(self.meta.get("env_id", "")),
+                                  **{k: kw[k] for k in keys if k in kw})
+
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
         """VecNormalize's observation normalization (float64, then float32)."""
         o = np.asarray(obs, dtype=np.float64)
+        if self.obs_scale is not None:
+            o = o * self.obs_scale
         if self.normalize:
             o = np.clip(
                 (o - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon),
@@ -183,6 +200,7 @@ def export_policy(model, vecnormalize, path: str | pathlib.Path, meta: dict | No
         "act_low": np.asarray(space.low, np.float32),
         "act_high": np.asarray(space.high, np.float32),
         "meta": np.array(json.dumps(meta or {})),
+        "obs_units": np.array("scaled"),  # the env's scaled observations (issue 12)
     }
     for i, (W, b, _) in enumerate(layers):
         arrays[f"W{i}"] = W.astype(np.float32)
