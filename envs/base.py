@@ -13,6 +13,7 @@ Units everywhere: lengths in ``lbar``, time in ``T0 = lbar^2 sqrt(gamma/B)``, th
 
 from __future__ import annotations
 
+import inspect
 import math
 from typing import Any
 
@@ -654,6 +655,21 @@ def check_action(action, shape):
         raise ValueError(f"action = {arr.tolist()} is not finite; allowed: finite values in "
                          "[-1, 1] (values outside are clipped)")
     return arr
+
+
+def _signature():
+    """``EnvConfig.__init__``'s signature from the argument tables (every task's arguments;
+    a task refuses the others' at run time), for tools that read it (training configs)."""
+    P = inspect.Parameter
+    params = [P("self", P.POSITIONAL_OR_KEYWORD), P("task", P.POSITIONAL_OR_KEYWORD)]
+    seen = dict(COMMON_ARGUMENTS)
+    for extra in TASK_ARGUMENTS.values():
+        seen.update(extra)
+    params += [P(name, P.KEYWORD_ONLY, default=default) for name, default in seen.items()]
+    return inspect.Signature(params)
+
+
+EnvConfig.__init__.__signature__ = _signature()
 
 
 def _make_info(info_row, outcome: int) -> dict:
