@@ -118,7 +118,8 @@ NC = _generate("C_", CFG_FIELDS)
 E_QS = _generate("E_", EST_FIELDS)
 E_DYN = E_QS + qs.QS_STATE_SIZE
 NI = _generate("I_", INFO_FIELDS)
-_INFO_RENAME = {"SWITCHES": "model_switches", "REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
+_INFO_RENAME = {"SWITCHES": "model_switches", "REWARD": "reward",
+                "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
                 "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection",
                 "REF_AMP": "reference_amplitude", "REF_PERIOD": "reference_period"}
 #: ``info`` keys in layout order (``reward_<term>`` for the reward terms).

@@ -21,16 +21,14 @@ import numpy as np
 
 from dynamics.validation import check_choice, check_int, check_real
 
-from . import _kernels as K
+from . import _kernels as kernels
+from .fidelity import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE  # base -> fidelity, never back
 
 __all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
            "check_action", "observation_scales", "reward_bounds", "usable_tilts"]
 
 MODELS = ("quasistatic", "modal", "reference", "auto")
 
-#: Settings of ``model="reference"``: the converged end of the modal family.
-REFERENCE_MODES = 16
-REFERENCE_SUBSTEP_SCALE = 0.05
 
 #: Default reward weights per task (keys are the ``reward_<name>`` terms in ``info``).
 #: Each accumulating penalty (time, deviation, action, tracking) totals at most its weight
@@ -63,7 +61,8 @@ def reward_bounds(weights, task):
 OBS_NAMES = ("p", "p_rate", "alpha", "alpha_rate", "l_in", "u1", "u2", "theta_tip",
              "l_in_rate", "u2_rate", "l_eq", "u2_eq", "omega2_1")
 
-_TASK_IDS = {"restabilize": K.TASK_RESTABILIZE, "tilt": K.TASK_TILT, "track": K.TASK_TRACK}
+_TASK_IDS = {"restabilize": kernels.TASK_RESTABILIZE, "tilt": kernels.TASK_TILT,
+             "track": kernels.TASK_TRACK}
 _HALF_PI = 0.5 * math.pi
 
 
@@ -157,7 +156,7 @@ def _modal_projection(model):
 
 def _scene_goals(task, alphas, k_hat, straight_tol):
     out = np.empty((len(alphas), 3))
-    K.scene_goal_grid(_TASK_IDS[task], np.asarray(alphas, dtype=float), k_hat, straight_tol,
+    kernels.scene_goal_grid(_TASK_IDS[task], np.asarray(alphas, dtype=float), k_hat, straight_tol,
                       out)
     return out
 
@@ -337,7 +336,7 @@ class EnvConfig:
             self.rod_model = None
             self.n_dyn = 0
             self.work_size = 1
-        self.n_est = K.E_DYN + self.n_dyn
+        self.n_est = kernels.E_DYN + self.n_dyn
         # ---- the oracle's per-scene goal, cached on a grid of the tilts an episode can have
         self._build_scene_grid()
         # ---- tables and bounds
@@ -360,11 +359,12 @@ class EnvConfig:
         """``observation_noise``: one standard deviation, or one per observed quantity."""
         if np.ndim(value) == 0:
             s = _real("observation_noise", value, 0.0, 10.0)
-            return np.full(K.NO, s)
+            return np.full(kernels.NO, s)
         vals = list(value) if not isinstance(value, (str, bytes)) else [value]
-        if len(vals) != K.NO:
+        if len(vals) != kernels.NO:
             raise ValueError(f"observation_noise has {len(vals)} entries; allowed: a number "
-                             f"or {K.NO} numbers (one per observed quantity), each in [0, 10]")
+                             f"or {kernels.NO} numbers (one per observed quantity), each in "
+                             "[0, 10]")
         return np.array([_real(f"observation_noise[{i}]", v, 0.0, 10.0)
                          for i, v in enumerate(vals)])
 
@@ -456,63 +456,63 @@ class EnvConfig:
 
     # ------------------------------------------------------------------ packed constants
     def _cfg(self):
-        c = np.zeros(K.NC)
-        c[K.C_TASK] = _TASK_IDS[self.task]
-        c[K.C_DYNAMIC] = 1.0 if self.dynamic else 0.0
-        c[K.C_DT] = self.dt
-        c[K.C_K] = self.k_hat
-        c[K.C_LHAT] = self.lhat
-        c[K.C_DAMP] = self.damping
-        c[K.C_QSP0:K.C_QSP0 + 3] = (self.k_hat, self.lhat, 0.01)
-        c[K.C_DYP0:K.C_DYP0 + 3] = (self.k_hat, self.lhat, self.damping)
-        c[K.C_RATE_P] = self.max_load_rate
-        c[K.C_ALPHA_LO] = self.tilt_lo
-        c[K.C_ALPHA_HI] = self.tilt_hi
-        c[K.C_RATE_A] = self.max_tilt_rate
-        c[K.C_ALPHA_START] = self.alpha
-        c[K.C_ALPHA_TARGET] = self.alpha
-        c[K.C_STRAIGHT_TOL] = self.straight_tol
-        c[K.C_SETTLE_TOL] = self.settle_tol
-        c[K.C_HOLD_TIME] = self.hold_time
-        c[K.C_VALIDITY_TOL] = self.validity_tol
-        c[K.C_TILT_TOL] = self.tilt_tol
-        c[K.C_JUMP_DWELL] = self.jump_dwell
-        c[K.C_CONTROL_LOAD] = 1.0 if self.control_load else 0.0
-        c[K.C_LOAD_RAMP_TIME] = self.load_ramp_time if self.load_ramp_time > 0 else 1.0
-        c[K.C_LOAD_MARGIN] = self.load_margin
-        c[K.C_REF_PERIOD] = self.reference_period[0]
-        c[K.C_REF_AMP_FRACTION] = self.reference_amplitude[0]
-        c[K.C_REWARD_HORIZON] = self.reward_horizon
-        c[K.C_DEVIATION_SCALE] = self.deviation_scale
-        c[K.C_N_ACTIONS] = 2.0 if (self.task == "tilt" and self.control_load) else 1.0
-        c[K.C_ALPHA_DRAW_LO], c[K.C_ALPHA_DRAW_HI] = self.alpha_range
-        c[K.C_PERIOD_DRAW_LO], c[K.C_PERIOD_DRAW_HI] = self.reference_period
-        c[K.C_AMP_DRAW_LO], c[K.C_AMP_DRAW_HI] = self.reference_amplitude
-        c[K.C_SCENE_A0] = self._scene_a0
-        c[K.C_SCENE_DA] = self._scene_da
-        c[K.C_SCENE_N] = self.scene_goals.shape[0]
-        c[K.C_FIXED_TILT] = 0.0 if self.task == "tilt" else 1.0
-        c[K.C_SETTLE_HOLD] = self.hold_time
+        c = np.zeros(kernels.NC)
+        c[kernels.C_TASK] = _TASK_IDS[self.task]
+        c[kernels.C_DYNAMIC] = 1.0 if self.dynamic else 0.0
+        c[kernels.C_DT] = self.dt
+        c[kernels.C_K] = self.k_hat
+        c[kernels.C_LHAT] = self.lhat
+        c[kernels.C_DAMP] = self.damping
+        c[kernels.C_QSP0:kernels.C_QSP0 + 3] = (self.k_hat, self.lhat, 0.01)
+        c[kernels.C_DYP0:kernels.C_DYP0 + 3] = (self.k_hat, self.lhat, self.damping)
+        c[kernels.C_RATE_P] = self.max_load_rate
+        c[kernels.C_ALPHA_LO] = self.tilt_lo
+        c[kernels.C_ALPHA_HI] = self.tilt_hi
+        c[kernels.C_RATE_A] = self.max_tilt_rate
+        c[kernels.C_ALPHA_START] = self.alpha
+        c[kernels.C_ALPHA_TARGET] = self.alpha
+        c[kernels.C_STRAIGHT_TOL] = self.straight_tol
+        c[kernels.C_SETTLE_TOL] = self.settle_tol
+        c[kernels.C_HOLD_TIME] = self.hold_time
+        c[kernels.C_VALIDITY_TOL] = self.validity_tol
+        c[kernels.C_TILT_TOL] = self.tilt_tol
+        c[kernels.C_JUMP_DWELL] = self.jump_dwell
+        c[kernels.C_CONTROL_LOAD] = 1.0 if self.control_load else 0.0
+        c[kernels.C_LOAD_RAMP_TIME] = self.load_ramp_time if self.load_ramp_time > 0 else 1.0
+        c[kernels.C_LOAD_MARGIN] = self.load_margin
+        c[kernels.C_REF_PERIOD] = self.reference_period[0]
+        c[kernels.C_REF_AMP_FRACTION] = self.reference_amplitude[0]
+        c[kernels.C_REWARD_HORIZON] = self.reward_horizon
+        c[kernels.C_DEVIATION_SCALE] = self.deviation_scale
+        c[kernels.C_N_ACTIONS] = 2.0 if (self.task == "tilt" and self.control_load) else 1.0
+        c[kernels.C_ALPHA_DRAW_LO], c[kernels.C_ALPHA_DRAW_HI] = self.alpha_range
+        c[kernels.C_PERIOD_DRAW_LO], c[kernels.C_PERIOD_DRAW_HI] = self.reference_period
+        c[kernels.C_AMP_DRAW_LO], c[kernels.C_AMP_DRAW_HI] = self.reference_amplitude
+        c[kernels.C_SCENE_A0] = self._scene_a0
+        c[kernels.C_SCENE_DA] = self._scene_da
+        c[kernels.C_SCENE_N] = self.scene_goals.shape[0]
+        c[kernels.C_FIXED_TILT] = 0.0 if self.task == "tilt" else 1.0
+        c[kernels.C_SETTLE_HOLD] = self.hold_time
         self.n_draws = sum(int(r[1] != r[0]) for r in
                            (self.alpha_range, self.reference_period, self.reference_amplitude))
         for name, val in self.reward_weights.items():
-            c[getattr(K, "C_W_" + name.upper())] = val
+            c[getattr(kernels, "C_W_" + name.upper())] = val
         self._write_table_grid(c)
         return c
 
     def _write_table_grid(self, c):
         a0, da, na, p0, dp, npnt = self._table.grid
-        c[K.C_TAB_A0] = a0
-        c[K.C_TAB_DA] = da
-        c[K.C_TAB_NA] = na
-        c[K.C_TAB_P0] = p0
-        c[K.C_TAB_DP] = dp
-        c[K.C_TAB_NP] = npnt
+        c[kernels.C_TAB_A0] = a0
+        c[kernels.C_TAB_DA] = da
+        c[kernels.C_TAB_NA] = na
+        c[kernels.C_TAB_P0] = p0
+        c[kernels.C_TAB_DP] = dp
+        c[kernels.C_TAB_NP] = npnt
 
     def _bounds(self):
         """(3, NO): raw lower and upper bounds of each observed quantity (values are clipped
         to them) and its scale (:func:`observation_scales`)."""
-        b = np.zeros((3, K.NO))
+        b = np.zeros((3, kernels.NO))
         lh = self.lhat
         rp = self.max_load_rate
         ra = max(self.max_tilt_rate, 1e-6)
@@ -597,8 +597,8 @@ class EnvConfig:
             lo, hi = self.tilt_lo, self.tilt_hi
         else:
             lo = hi = a
-        cfg_row[K.C_ALPHA_LO] = lo
-        cfg_row[K.C_ALPHA_HI] = hi
+        cfg_row[kernels.C_ALPHA_LO] = lo
+        cfg_row[kernels.C_ALPHA_HI] = hi
         if not self._table.covers(lo, hi):
             self._ensure_table(lo, hi)
             self._write_table_grid(cfg_row)
@@ -607,15 +607,15 @@ class EnvConfig:
             raise ValueError(f"alpha = {a:g} rad has no goal at q = {self.q:g}; allowed: the "
                              f"usable tilts [{self.usable_alpha[0]:g}, "
                              f"{self.usable_alpha[1]:g}] rad")
-        cfg_row[K.C_P_GOAL] = goal
-        cfg_row[K.C_U2_TRACK_MAX] = u2m
-        cfg_row[K.C_THETA_TRACK_MAX] = th_end
-        cfg_row[K.C_ALPHA_START] = a
-        cfg_row[K.C_ALPHA_TARGET] = a
-        cfg_row[K.C_REF_PERIOD] = scene["reference_period"]
-        cfg_row[K.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
-        cfg_row[K.C_DAMP] = scene["damping"]
-        cfg_row[K.C_DYP0 + 2] = scene["damping"]
+        cfg_row[kernels.C_P_GOAL] = goal
+        cfg_row[kernels.C_U2_TRACK_MAX] = u2m
+        cfg_row[kernels.C_THETA_TRACK_MAX] = th_end
+        cfg_row[kernels.C_ALPHA_START] = a
+        cfg_row[kernels.C_ALPHA_TARGET] = a
+        cfg_row[kernels.C_REF_PERIOD] = scene["reference_period"]
+        cfg_row[kernels.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
+        cfg_row[kernels.C_DAMP] = scene["damping"]
+        cfg_row[kernels.C_DYP0 + 2] = scene["damping"]
 
     def model_arrays(self):
         m = self.rod_model
@@ -675,8 +675,8 @@ EnvConfig.__init__.__signature__ = _signature()
 def _make_info(info_row, outcome: int) -> dict:
     """The step's ``info``: every entry of the kernel's info row by name (``reward_<term>``
     for the reward terms, see :data:`envs._kernels.INFO_KEYS`) and the ``outcome`` name."""
-    d = dict(zip(K.INFO_KEYS, info_row.tolist()))
-    d["outcome"] = K.OUTCOME_NAMES[outcome]
+    d = dict(zip(kernels.INFO_KEYS, info_row.tolist()))
+    d["outcome"] = kernels.OUTCOME_NAMES[outcome]
     return d
 
 
@@ -719,15 +719,15 @@ class RodSleeveEnv(_import_gym().Env):
         self.observation_space, self.action_space = cfg.spaces()
         self._cfg = cfg.cfg_template.copy()
         self._est = np.zeros(cfg.n_est)
-        self._obs = np.zeros(K.NO, dtype=np.float32)
-        self._info = np.zeros(K.NI)
+        self._obs = np.zeros(kernels.NO, dtype=np.float32)
+        self._info = np.zeros(kernels.NI)
         self._act = np.zeros(2)
         self._tab = cfg.table.tab
         self._bounds = cfg.bounds
         if cfg.dynamic:
             self._margs = cfg.model_arrays()
             self._work = np.zeros(cfg.work_size)
-        self._outcome = K.OUTCOME_INVALID  # until reset
+        self._outcome = kernels.OUTCOME_INVALID  # until reset
         self._steps = 0
         self._time_limit = None
         self._no_draws = np.zeros(1)
@@ -744,23 +744,23 @@ class RodSleeveEnv(_import_gym().Env):
         if not options:  # the fast path: draws and goal in the kernel
             self._tab = cfg.table.tab
             draws = self.np_random.random(cfg.n_draws) if cfg.n_draws else self._no_draws
-            rc = K.reset_drawn(cfg.cfg_template, cfg.scene_goals, draws, self._cfg, self._est,
+            rc = kernels.reset_drawn(cfg.cfg_template, cfg.scene_goals, draws, self._cfg, self._est,
                                self._tab, self._bounds, self._obs, self._info)
             c = self._cfg
-            self.scene = dict(alpha=float(c[K.C_ALPHA_START]),
-                              reference_period=float(c[K.C_REF_PERIOD]),
-                              reference_amplitude=float(c[K.C_REF_AMP_FRACTION]),
+            self.scene = dict(alpha=float(c[kernels.C_ALPHA_START]),
+                              reference_period=float(c[kernels.C_REF_PERIOD]),
+                              reference_amplitude=float(c[kernels.C_REF_AMP_FRACTION]),
                               damping=cfg.damping)
         else:
             self.scene = cfg.draw_scene(self.np_random, options)
             self._cfg[:] = cfg.cfg_template
             cfg.apply_scene(self._cfg, self.scene)
             self._tab = cfg.table.tab
-            rc = K.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs,
+            rc = kernels.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs,
                                self._info)
         if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
             raise RuntimeError(f"the scene {self.scene} has no goal at q = {cfg.q:g}")
-        self._outcome = K.OUTCOME_RUNNING
+        self._outcome = kernels.OUTCOME_RUNNING
         self._steps = 0
         if self._delay is not None:
             self._delay[:] = 0.0
@@ -772,17 +772,18 @@ class RodSleeveEnv(_import_gym().Env):
         return self._obs.copy(), self._reset_info()
 
     def _reset_info(self):
-        return dict(p_goal=float(self._cfg[K.C_P_GOAL]), alpha=float(self._cfg[K.C_ALPHA_START]),
-                    p_max=float(self._cfg[K.C_P_MAX]), scene=dict(self.scene),
+        return dict(p_goal=float(self._cfg[kernels.C_P_GOAL]),
+                    alpha=float(self._cfg[kernels.C_ALPHA_START]),
+                    p_max=float(self._cfg[kernels.C_P_MAX]), scene=dict(self.scene),
                     model=self.config.model_kind, n_modes=self.config.model_modes)
 
     def step(self, action):
         cfg = self.config
         a = self._act
         a[:cfg.action_dim] = check_action(action, (cfg.action_dim,))
-        if self._outcome == K.OUTCOME_INVALID:
+        if self._outcome == kernels.OUTCOME_INVALID:
             raise RuntimeError("step() called before reset(); call reset() first")
-        if self._outcome != K.OUTCOME_RUNNING:
+        if self._outcome != kernels.OUTCOME_RUNNING:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         if self._delay is not None:  # apply the action given action_delay steps ago
             slot = self._delay_slot
@@ -791,28 +792,29 @@ class RodSleeveEnv(_import_gym().Env):
             self._delay[slot] = a_new
             self._delay_slot = (slot + 1) % cfg.action_delay
         if cfg.adaptive:
-            out = K.step_auto(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+            out = kernels.step_auto(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                               cfg.projection, self._work, self._obs, self._info)
         elif cfg.dynamic:
-            out = K.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+            out = kernels.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                              self._work, self._obs, self._info)
         else:
-            out = K.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
+            out = kernels.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
                             self._info)
         self._outcome = out
         self._steps += 1
         if self._noisy:
             self._add_noise(self._obs)
         info = _make_info(self._info, out)
-        if out == K.OUTCOME_RUNNING and self._steps >= self.time_limit:
-            info["outcome"] = K.OUTCOME_NAMES[K.OUTCOME_TRUNCATED]
+        if out == kernels.OUTCOME_RUNNING and self._steps >= self.time_limit:
+            info["outcome"] = kernels.OUTCOME_NAMES[kernels.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
-        return (self._obs.copy(), float(self._info[K.I_REWARD]), out != K.OUTCOME_RUNNING,
+        return (self._obs.copy(), float(self._info[kernels.I_REWARD]),
+                out != kernels.OUTCOME_RUNNING,
                 False, info)
 
     def _add_noise(self, obs):
-        noise = self.np_random.normal(0.0, 1.0, K.NO) * self.config.observation_noise
+        noise = self.np_random.normal(0.0, 1.0, kernels.NO) * self.config.observation_noise
         np.clip(obs + noise, self.config.obs_low, self.config.obs_high, out=noise)
         obs[:] = noise
 
@@ -821,11 +823,11 @@ class RodSleeveEnv(_import_gym().Env):
     def outcome(self) -> str:
         """``running``, ``success`` or a failure name (``ejected``, ``jumped``,
         ``fully_inserted``, ``diverged``, ``quasistatic_invalid``)."""
-        return K.OUTCOME_NAMES[self._outcome]
+        return kernels.OUTCOME_NAMES[self._outcome]
 
     @property
     def time(self) -> float:
-        return float(self._est[K.E_T])
+        return float(self._est[kernels.E_T])
 
     def get_state(self) -> dict:
         """A copy of the full episode state (for rendering and for restoring)."""
@@ -834,12 +836,12 @@ class RodSleeveEnv(_import_gym().Env):
     def quasistatic_state(self) -> np.ndarray:
         from dynamics.quasistatic import QS_STATE_SIZE
 
-        return self._est[K.E_QS:K.E_QS + QS_STATE_SIZE].copy()
+        return self._est[kernels.E_QS:kernels.E_QS + QS_STATE_SIZE].copy()
 
     def model_state(self) -> np.ndarray | None:
         """The Ritz model's packed state (``None`` for the quasistatic fidelity; with
         ``model="auto"`` it is meaningful only while ``info["dynamic_active"]``)."""
-        return self._est[K.E_DYN:].copy() if self.config.dynamic else None
+        return self._est[kernels.E_DYN:].copy() if self.config.dynamic else None
 
     # ------------------------------------------------------------------ rendering
     def render(self):

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 __all__ = [
     "BUILTIN_TABLE",
+    "REFERENCE_MODES",
+    "REFERENCE_SUBSTEP_SCALE",
     "TABLE_PATH",
     "ModelChoice",
     "choose_model",
@@ -43,6 +45,10 @@ __all__ = [
 ]
 
 TABLE_PATH = pathlib.Path(__file__).parent / "data" / "model_errors.json"
+
+#: Settings of ``model="reference"``: the converged end of the modal family.
+REFERENCE_MODES = 16
+REFERENCE_SUBSTEP_SCALE = 0.05
 
 
 def _row(model, n_modes, substep_scale, dt, ramp_time, error, cost_us):
@@ -118,8 +124,6 @@ def load_table():
 def choose_model(tolerance: float, *, dt: float, ramp_time: float, rows=None) -> ModelChoice:
     """The cheapest model within ``tolerance`` (module docstring); ``rows``: a table to use
     instead of :func:`load_table`'s (the benchmark uses it to document the choices)."""
-    from .base import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
-
     if rows is None:
         rows, source = load_table()
     else:
@@ -158,8 +162,6 @@ def measure_table(
     from dynamics import quasistatic as qs
     from dynamics.integrators import step_rod
     from dynamics.model import make_model, make_params, make_work, tip_position
-
-    from .base import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
 
     a = math.radians(alpha_deg)
     prm = make_params(q, lhat, damping)

@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import _kernels as K
+from . import _kernels as kernels
 
 __all__ = ["ConstantRampPolicy", "OracleRampPolicy", "TiltSchedulePolicy",
            "TrackOpenLoopPolicy", "scripted_policy", "best_policy"]
@@ -160,8 +160,8 @@ class TrackOpenLoopPolicy:
         p, alpha, u_next = o[0], o[2], o[14]
         if self._alpha != alpha:
             self._alpha = alpha
-            self._theta_end = K.low_branch_extent(alpha, cfg.k_hat)[0]
-        p_target = K.open_loop_load(u_next, alpha, cfg.k_hat, self._theta_end)
+            self._theta_end = kernels.low_branch_extent(alpha, cfg.k_hat)[0]
+        p_target = kernels.open_loop_load(u_next, alpha, cfg.k_hat, self._theta_end)
         a = (p_target - p) / (cfg.max_load_rate * cfg.dt)
         return np.array([min(max(a, -1.0), 1.0)], dtype=np.float32)
 

@@ -29,7 +29,7 @@ from gymnasium.vector.utils import batch_space
 
 from dynamics.validation import check_int
 
-from . import _kernels as K
+from . import _kernels as kernels
 from .base import EnvConfig, check_action
 
 __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
@@ -66,8 +66,8 @@ class RodSleeveVectorEnv(VectorEnv):
         B = self.num_envs
         self._cfg = np.tile(cfg.cfg_template, (B, 1))
         self._est = np.zeros((B, cfg.n_est))
-        self._obs = np.zeros((B, K.NO), dtype=np.float32)
-        self._info = np.zeros((B, K.NI))
+        self._obs = np.zeros((B, kernels.NO), dtype=np.float32)
+        self._info = np.zeros((B, kernels.NI))
         self._act = np.zeros((B, 2))
         self._outcome = np.zeros(B, dtype=np.int64)
         self._steps = np.zeros(B, dtype=np.int64)
@@ -115,7 +115,7 @@ class RodSleeveVectorEnv(VectorEnv):
                 for i in rows:  # one draw per new episode, from the sub-env's generator
                     self._draws[i] = self._rngs[i].random(cfg.n_draws)
             self._tab = cfg.table.tab
-            reset = K.reset_drawn_parallel if parallel else K.reset_drawn_serial
+            reset = kernels.reset_drawn_parallel if parallel else kernels.reset_drawn_serial
             reset(mask, cfg.cfg_template, cfg.scene_goals, self._draws, self._cfg, self._est,
                   self._tab, self._bounds, self._obs, self._info, self._outcome)
         else:
@@ -127,7 +127,7 @@ class RodSleeveVectorEnv(VectorEnv):
                 self._tab = cfg.table.tab
                 for i in range(self.num_envs):
                     cfg._write_table_grid(self._cfg[i])
-            reset = K.reset_rows_parallel if parallel else K.reset_rows_serial
+            reset = kernels.reset_rows_parallel if parallel else kernels.reset_rows_serial
             reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
                   self._outcome)
         bad = mask & (self._outcome != 0)
@@ -143,7 +143,7 @@ class RodSleeveVectorEnv(VectorEnv):
     def _add_noise(self, i):
         """Observation noise of sub-env ``i`` from its own generator (as the single env)."""
         cfg = self.config
-        noise = self._rngs[i].normal(0.0, 1.0, K.NO) * cfg.observation_noise
+        noise = self._rngs[i].normal(0.0, 1.0, kernels.NO) * cfg.observation_noise
         self._obs[i] = np.clip(self._obs[i] + noise, cfg.obs_low, cfg.obs_high)
 
     # ------------------------------------------------------------------ API
@@ -176,26 +176,29 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
         if self.config.adaptive:
-            step = K.step_auto_batch if self.num_envs >= _PARALLEL_FROM else K.step_auto_rows
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_auto_batch if parallel else kernels.step_auto_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                  self.config.projection, self._work, self._obs, self._info, self._outcome,
                  self._skip)
         elif self.config.dynamic:
-            step = K.step_dyn_batch if self.num_envs >= _PARALLEL_FROM else K.step_dyn_rows
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_dyn_batch if parallel else kernels.step_dyn_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
                              *self._margs, self._work, self._obs, self._info, self._outcome,
                              self._skip)
         else:
-            step = K.step_qs_batch if self.num_envs >= _PARALLEL_FROM else K.step_qs_rows
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_qs_batch if parallel else kernels.step_qs_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
                             self._obs, self._info, self._outcome, self._skip)
         self._steps += 1
-        terminated = self._outcome != K.OUTCOME_RUNNING
+        terminated = self._outcome != kernels.OUTCOME_RUNNING
         if self.max_episode_steps is not None:
             truncated = (self._steps >= self.max_episode_steps) & ~terminated
         else:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
-        rewards = self._info[:, K.I_REWARD].copy()
+        rewards = self._info[:, kernels.I_REWARD].copy()
         rewards[ar] = 0.0
         terminated[ar] = False
         truncated[ar] = False
@@ -206,16 +209,16 @@ class RodSleeveVectorEnv(VectorEnv):
             for i in np.flatnonzero(~ar):
                 self._add_noise(i)
         infos = self._infos(reset=False, fresh=ar)
-        infos["outcome"][truncated] = K.OUTCOME_TRUNCATED
+        infos["outcome"][truncated] = kernels.OUTCOME_TRUNCATED
         return self._obs.copy(), rewards, terminated, truncated, infos
 
     def _infos(self, reset: bool, fresh=None) -> dict:
         columns = self._info.T.copy()  # one copy; each key a contiguous row of it
-        info = dict(zip(K.INFO_KEYS, columns))
+        info = dict(zip(kernels.INFO_KEYS, columns))
         out = self._outcome.copy()
         info["outcome"] = out
         if reset or fresh is not None and fresh.any():
-            info["p_goal"] = self._cfg[:, K.C_P_GOAL].copy()
+            info["p_goal"] = self._cfg[:, kernels.C_P_GOAL].copy()
         every = np.ones(self.num_envs, dtype=np.bool_)  # every env has every key
         for key in list(info):
             info["_" + key] = every
