@@ -1,29 +1,32 @@
 r"""Compiled env step of every task and fidelity: controls, physics, oracle, reward, observation.
 
 One numba function advances one env by one control step (:func:`step_qs` for the quasistatic
-fidelity, :func:`step_dyn` for the Ritz model of :mod:`dynamics.integrators`); the batched
-versions (:func:`step_qs_batch`, :func:`step_dyn_batch`) run the same function over the rows
-of the batch with ``numba.prange``, so the single env and the vector env share every line of
-physics, reward and termination. No Gymnasium here; the Python layer is :mod:`envs.base`.
+fidelity, :func:`step_dyn` for the Ritz model of :mod:`dynamics.integrators`, :func:`step_auto`
+for the adaptive model that switches between them); the batched versions
+(:func:`step_qs_batch`, :func:`step_dyn_batch`, :func:`step_auto_batch` and their one-thread
+``*_rows`` twins, each row loop written once and compiled twice) run the same function over
+the rows of the batch, so the single env and the vector env share every line of physics,
+reward and termination. No Gymnasium here; the Python layer is :mod:`envs.base`.
 
 Packed arrays (float64 unless said)
 -----------------------------------
-``cfg`` (NC,): the env's constants and the episode's scene, layout ``C_*`` (written by the
+``consts`` (NC,): the env's constants and the episode's scene, layout ``C_*`` (written by the
 Python layer at construction and reset; the episode part by :func:`reset_scene`).
-``est`` (NE,): the episode state, layout ``E_*``: time, controls, timers, the quasi-static
+``episode`` (NE,): the episode state, layout ``E_*``: time, controls, timers, the quasi-static
 state (8 entries from ``E_QS``, :mod:`dynamics.quasistatic`) and the model state (from
 ``E_DYN``, :mod:`dynamics.model`).
 ``tab`` (2, nA, nP): the oracle's tables on a uniform grid of tilt and load (grid in
-``cfg[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
+``consts[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
 equilibrium, ``tab[1]`` the tip rotation of the first unstable equilibrium (the saddle that
 bounds its basin; ``inf`` where there is none).
 ``bounds`` (3, NO): the raw observation bounds (rows 0, 1) and the scales (row 2, powers of
 two): ``obs[i] = clip(value_i, bounds[0, i], bounds[1, i]) / bounds[2, i]`` as float32;
-``obs`` (NO,) float32; ``info`` (NI,): reward terms
-and diagnostics, layout ``I_*``.
+``obs`` (NO,) float32; ``info`` (NI,): reward terms and diagnostics, layout ``I_*``.
 
-Outcomes (return value; ``OUTCOME_*``): 0 running, 1 success, and the failures 2 ejected,
-3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input.
+Outcomes (return value): :class:`Outcome` (0 running, 1 success, the failures 2 ejected,
+3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input; 8 truncated,
+reported by the Python layer). The Python layer keeps its historical attribute names for
+these arrays (``_cfg``, ``_est`` of the envs).
 """
 
 # ruff: noqa: F821  (the C_*/E_*/I_* index constants are generated from the layouts)
@@ -78,7 +81,7 @@ OUTCOME_TRUNCATED = int(Outcome.TRUNCATED)
 # ---- packed layouts, each declared once: an ordered list of names from which the index
 # constants ``C_<name>``, ``E_<name>``, ``I_<name>`` are generated below (tested: the
 # constants numba compiles are these positions).
-#: ``cfg``: the env's constants and the episode's scene.
+#: ``consts``: the env's constants and the episode's scene.
 CFG_FIELDS = (
     'TASK', 'DYNAMIC', 'DT', 'K', 'LHAT', 'DAMP', 'QSP0', 'QSP1', 'QSP2', 'DYP0', 'DYP1', 'DYP2',
     'P_MAX', 'RATE_P', 'ALPHA_LO', 'ALPHA_HI', 'RATE_A', 'ALPHA_START', 'ALPHA_TARGET', 'P_GOAL',
@@ -90,7 +93,7 @@ CFG_FIELDS = (
     'ALPHA_DRAW_LO', 'ALPHA_DRAW_HI', 'PERIOD_DRAW_LO', 'PERIOD_DRAW_HI', 'AMP_DRAW_LO',
     'AMP_DRAW_HI', 'SCENE_A0', 'SCENE_DA', 'SCENE_N', 'FIXED_TILT', 'SETTLE_HOLD',
 )
-#: ``est``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
+#: ``episode``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
 #: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
 EST_FIELDS = (
     'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
@@ -135,22 +138,22 @@ TWO_PI = 2.0 * math.pi
 
 # ============================================================================ oracle helpers
 @numba.njit(cache=True)
-def table_lookup(tab, which, cfg, alpha, p):
+def table_lookup(tab, which, consts, alpha, p):
     """Bilinear interpolation of ``tab[which]`` at ``(alpha, p)`` (clamped to the grid).
 
     Where a corner is not finite (``tab[1]``: no saddle), the result is ``inf``.
     """
-    na = int(cfg[C_TAB_NA])
-    npnt = int(cfg[C_TAB_NP])
+    na = int(consts[C_TAB_NA])
+    npnt = int(consts[C_TAB_NP])
     if na > 1:
-        x = (alpha - cfg[C_TAB_A0]) / cfg[C_TAB_DA]
+        x = (alpha - consts[C_TAB_A0]) / consts[C_TAB_DA]
         x = min(max(x, 0.0), na - 1.0)
         i = min(int(x), na - 2)
         fx = x - i
     else:
         i = 0
         fx = 0.0
-    y = (p - cfg[C_TAB_P0]) / cfg[C_TAB_DP]
+    y = (p - consts[C_TAB_P0]) / consts[C_TAB_DP]
     y = min(max(y, 0.0), npnt - 1.0)
     j = min(int(y), npnt - 2)
     fy = y - j
@@ -260,91 +263,91 @@ def reference_deflection(t, amp, period):
 
 # ============================================================================ reset
 @numba.njit(cache=True)
-def reset_scene(cfg, est, tab, bounds, obs, info):
+def reset_scene(consts, episode, tab, bounds, obs, info):
     """Start an episode: derived scene quantities (load range, reference amplitude) into
-    ``cfg``, the unloaded straight rod at rest into ``est``, the first observation into
-    ``obs``. The Python layer has written the scene: ``cfg[C_ALPHA_START]``,
-    ``cfg[C_ALPHA_TARGET]``, the oracle's goal ``cfg[C_P_GOAL]`` (Restabilize, Tilt: the
+    ``consts``, the unloaded straight rod at rest into ``episode``, the first observation into
+    ``obs``. The Python layer has written the scene: ``consts[C_ALPHA_START]``,
+    ``consts[C_ALPHA_TARGET]``, the oracle's goal ``consts[C_P_GOAL]`` (Restabilize, Tilt: the
     goal load at the target tilt; Track: the top of the rising loading path) and, for Track,
-    ``cfg[C_U2_TRACK_MAX]``, ``cfg[C_THETA_TRACK_MAX]``, ``cfg[C_REF_PERIOD]`` and
-    ``cfg[C_REF_AMP_FRACTION]`` (from the per-scene cache of :class:`envs.base.EnvConfig`).
+    ``consts[C_U2_TRACK_MAX]``, ``consts[C_THETA_TRACK_MAX]``, ``consts[C_REF_PERIOD]`` and
+    ``consts[C_REF_AMP_FRACTION]`` (from the per-scene cache of :class:`envs.base.EnvConfig`).
     Returns 0, or ``OUTCOME_INVALID`` if the scene has no goal (not a valid scene)."""
-    for i in range(est.shape[0]):
-        est[i] = 0.0
-    a0 = cfg[C_ALPHA_START]
-    task = int(cfg[C_TASK])
-    pg = cfg[C_P_GOAL]
+    for i in range(episode.shape[0]):
+        episode[i] = 0.0
+    a0 = consts[C_ALPHA_START]
+    task = int(consts[C_TASK])
+    pg = consts[C_P_GOAL]
     if task == TASK_TRACK:
-        u2m = cfg[C_U2_TRACK_MAX]
-        cfg[C_REF_AMP] = cfg[C_REF_AMP_FRACTION] * u2m
-        cfg[C_P_MAX] = min(pg * (1.0 + cfg[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
+        u2m = consts[C_U2_TRACK_MAX]
+        consts[C_REF_AMP] = consts[C_REF_AMP_FRACTION] * u2m
+        consts[C_P_MAX] = min(pg * (1.0 + consts[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
         bad = not (u2m > 0.0 and pg > 0.0)
     else:
-        pfull = 1.0 / math.cos(cfg[C_ALPHA_TARGET])
-        cfg[C_P_MAX] = pg + cfg[C_LOAD_MARGIN] * (pfull - pg)
+        pfull = 1.0 / math.cos(consts[C_ALPHA_TARGET])
+        consts[C_P_MAX] = pg + consts[C_LOAD_MARGIN] * (pfull - pg)
         bad = not (pg > 0.0 and pg < pfull)
-        if task == TASK_TILT and cfg[C_CONTROL_LOAD] == 0.0:
-            cfg[C_LOAD_RATE_FIXED] = pg / cfg[C_LOAD_RAMP_TIME]
-    est[E_ALPHA] = a0
-    est[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    qs.qs_set_state(0.0, 0.0, a0, cfg[C_K], q)
+        if task == TASK_TILT and consts[C_CONTROL_LOAD] == 0.0:
+            consts[C_LOAD_RATE_FIXED] = pg / consts[C_LOAD_RAMP_TIME]
+    episode[E_ALPHA] = a0
+    episode[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    qs.qs_set_state(0.0, 0.0, a0, consts[C_K], q)
     # the model state (if any) stays zero: straight, l_in = 0, at rest
     for i in range(info.shape[0]):
         info[i] = 0.0
-    _observe(cfg, est, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    _scene_info(cfg, info)
+    _observe(consts, episode, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _scene_info(consts, info)
     return OUTCOME_INVALID if bad else 0
 
 
 @numba.njit(cache=True)
-def _draw(cfg, lo_slot, draws, k):
-    """``(value, k')``: ``cfg[lo]`` if the range ``cfg[lo], cfg[lo + 1]`` is one point,
+def _draw(consts, lo_slot, draws, k):
+    """``(value, k')``: ``consts[lo]`` if the range ``consts[lo], consts[lo + 1]`` is one point,
     else ``lo + (hi - lo) draws[k]`` (``Generator.uniform``'s formula) and the next draw."""
-    lo = cfg[lo_slot]
-    hi = cfg[lo_slot + 1]
+    lo = consts[lo_slot]
+    hi = consts[lo_slot + 1]
     if hi == lo:
         return lo, k
     return lo + (hi - lo) * draws[k], k + 1
 
 
 @numba.njit(cache=True)
-def reset_drawn(template, scene_tab, draws, cfg, est, tab, bounds, obs, info):
+def reset_drawn(template, scene_tab, draws, consts, episode, tab, bounds, obs, info):
     """A new episode from the constants ``template`` (NC,) and uniform ``draws`` in [0, 1)
     (one per randomized range, in the order tilt, reference period, reference amplitude):
     the scene is drawn, the oracle's goal interpolated in ``scene_tab`` (n, 3) (the cache of
-    :class:`envs.base.EnvConfig`, grid in ``cfg[C_SCENE_*]``), and :func:`reset_scene` run.
+    :class:`envs.base.EnvConfig`, grid in ``consts[C_SCENE_*]``), and :func:`reset_scene` run.
     The same numbers as ``EnvConfig.draw_scene`` + ``apply_scene`` (tested)."""
-    for i in range(cfg.shape[0]):
-        cfg[i] = template[i]
-    alpha, k = _draw(cfg, C_ALPHA_DRAW_LO, draws, 0)
-    period, k = _draw(cfg, C_PERIOD_DRAW_LO, draws, k)
-    amplitude, k = _draw(cfg, C_AMP_DRAW_LO, draws, k)
-    n = int(cfg[C_SCENE_N])
+    for i in range(consts.shape[0]):
+        consts[i] = template[i]
+    alpha, k = _draw(consts, C_ALPHA_DRAW_LO, draws, 0)
+    period, k = _draw(consts, C_PERIOD_DRAW_LO, draws, k)
+    amplitude, k = _draw(consts, C_AMP_DRAW_LO, draws, k)
+    n = int(consts[C_SCENE_N])
     if n == 1:
         i = 0
         f = 0.0
     else:
-        x = (alpha - cfg[C_SCENE_A0]) / cfg[C_SCENE_DA]
+        x = (alpha - consts[C_SCENE_A0]) / consts[C_SCENE_DA]
         x = min(max(x, 0.0), n - 1.0)
         i = min(int(x), n - 2)
         f = x - i
-    if cfg[C_FIXED_TILT] != 0.0:
-        cfg[C_ALPHA_LO] = alpha
-        cfg[C_ALPHA_HI] = alpha
+    if consts[C_FIXED_TILT] != 0.0:
+        consts[C_ALPHA_LO] = alpha
+        consts[C_ALPHA_HI] = alpha
     if n == 1:
-        cfg[C_P_GOAL] = scene_tab[0, 0]
-        cfg[C_U2_TRACK_MAX] = scene_tab[0, 1]
-        cfg[C_THETA_TRACK_MAX] = scene_tab[0, 2]
+        consts[C_P_GOAL] = scene_tab[0, 0]
+        consts[C_U2_TRACK_MAX] = scene_tab[0, 1]
+        consts[C_THETA_TRACK_MAX] = scene_tab[0, 2]
     else:
-        cfg[C_P_GOAL] = (1 - f) * scene_tab[i, 0] + f * scene_tab[i + 1, 0]
-        cfg[C_U2_TRACK_MAX] = (1 - f) * scene_tab[i, 1] + f * scene_tab[i + 1, 1]
-        cfg[C_THETA_TRACK_MAX] = (1 - f) * scene_tab[i, 2] + f * scene_tab[i + 1, 2]
-    cfg[C_ALPHA_START] = alpha
-    cfg[C_ALPHA_TARGET] = alpha
-    cfg[C_REF_PERIOD] = period
-    cfg[C_REF_AMP_FRACTION] = amplitude
-    return reset_scene(cfg, est, tab, bounds, obs, info)
+        consts[C_P_GOAL] = (1 - f) * scene_tab[i, 0] + f * scene_tab[i + 1, 0]
+        consts[C_U2_TRACK_MAX] = (1 - f) * scene_tab[i, 1] + f * scene_tab[i + 1, 1]
+        consts[C_THETA_TRACK_MAX] = (1 - f) * scene_tab[i, 2] + f * scene_tab[i + 1, 2]
+    consts[C_ALPHA_START] = alpha
+    consts[C_ALPHA_TARGET] = alpha
+    consts[C_REF_PERIOD] = period
+    consts[C_REF_AMP_FRACTION] = amplitude
+    return reset_scene(consts, episode, tab, bounds, obs, info)
 
 
 @numba.njit(cache=True)
@@ -372,39 +375,39 @@ def scene_goal_grid(task, alphas, k, straight_tol, out):
 
 
 @numba.njit(cache=True)
-def _scene_info(cfg, info):
-    info[I_P_GOAL] = cfg[C_P_GOAL]
-    info[I_DAMPING] = cfg[C_DAMP]
-    info[I_ALPHA_TARGET] = cfg[C_ALPHA_TARGET]
-    info[I_REF_PERIOD] = cfg[C_REF_PERIOD]
-    info[I_REF_AMP] = cfg[C_REF_AMP]
+def _scene_info(consts, info):
+    info[I_P_GOAL] = consts[C_P_GOAL]
+    info[I_DAMPING] = consts[C_DAMP]
+    info[I_ALPHA_TARGET] = consts[C_ALPHA_TARGET]
+    info[I_REF_PERIOD] = consts[C_REF_PERIOD]
+    info[I_REF_AMP] = consts[C_REF_AMP]
 
 
 # ============================================================================ step pieces
 @numba.njit(cache=True)
-def _controls(action, cfg, est):
+def _controls(action, consts, episode):
     """Map the normalized action to the new controls; returns ``(p0, p1, a0, a1, a2sum)``."""
-    task = int(cfg[C_TASK])
-    dt = cfg[C_DT]
+    task = int(consts[C_TASK])
+    dt = consts[C_DT]
     u0 = min(max(action[0], -1.0), 1.0)
     rate_p = 0.0
     rate_a = 0.0
     a2 = u0 * u0
     if task == TASK_TILT:
-        if cfg[C_CONTROL_LOAD] > 0.0:
+        if consts[C_CONTROL_LOAD] > 0.0:
             u1 = min(max(action[1], -1.0), 1.0)
-            rate_p = u0 * cfg[C_RATE_P]
-            rate_a = u1 * cfg[C_RATE_A]
+            rate_p = u0 * consts[C_RATE_P]
+            rate_a = u1 * consts[C_RATE_A]
             a2 += u1 * u1
         else:
-            rate_p = cfg[C_LOAD_RATE_FIXED]
-            rate_a = u0 * cfg[C_RATE_A]
+            rate_p = consts[C_LOAD_RATE_FIXED]
+            rate_a = u0 * consts[C_RATE_A]
     else:
-        rate_p = u0 * cfg[C_RATE_P]
-    p0 = est[E_P]
-    a0 = est[E_ALPHA]
-    p1 = min(max(p0 + rate_p * dt, 0.0), cfg[C_P_MAX])
-    a1 = min(max(a0 + rate_a * dt, cfg[C_ALPHA_LO]), cfg[C_ALPHA_HI])
+        rate_p = u0 * consts[C_RATE_P]
+    p0 = episode[E_P]
+    a0 = episode[E_ALPHA]
+    p1 = min(max(p0 + rate_p * dt, 0.0), consts[C_P_MAX])
+    a1 = min(max(a0 + rate_a * dt, consts[C_ALPHA_LO]), consts[C_ALPHA_HI])
     return p0, p1, a0, a1, a2
 
 
@@ -416,27 +419,27 @@ def _clip(x, lo, hi):
 
 
 @numba.njit(cache=True)
-def _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
+def _observe(consts, episode, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
              omega2):
-    task = int(cfg[C_TASK])
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    vals = (est[E_P], est[E_PRATE], est[E_ALPHA], est[E_ARATE], l_in, u1, u2, theta_tip,
-            l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
+    task = int(consts[C_TASK])
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    vals = (episode[E_P], episode[E_PRATE], episode[E_ALPHA], episode[E_ARATE], l_in, u1, u2,
+            theta_tip, l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
     for i in range(13):
         obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]) / bounds[2, i])
-    t = est[E_T]
-    hold = est[E_HOLD] / cfg[C_HOLD_TIME] if cfg[C_HOLD_TIME] > 0.0 else 0.0
+    t = episode[E_T]
+    hold = episode[E_HOLD] / consts[C_HOLD_TIME] if consts[C_HOLD_TIME] > 0.0 else 0.0
     if task == TASK_RESTABILIZE:
-        g0 = cfg[C_P_GOAL]
+        g0 = consts[C_P_GOAL]
         g1 = min(hold, 1.0)
         g2 = t
     elif task == TASK_TILT:
-        g0 = cfg[C_ALPHA_TARGET]
-        g1 = cfg[C_P_GOAL]
+        g0 = consts[C_ALPHA_TARGET]
+        g1 = consts[C_P_GOAL]
         g2 = min(hold, 1.0)
     else:
-        ur, urd = reference_deflection(t, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
-        un, und = reference_deflection(t + cfg[C_DT], cfg[C_REF_AMP], cfg[C_REF_PERIOD])
+        ur, urd = reference_deflection(t, consts[C_REF_AMP], consts[C_REF_PERIOD])
+        un, und = reference_deflection(t + consts[C_DT], consts[C_REF_AMP], consts[C_REF_PERIOD])
         g0 = ur
         g1 = un
         g2 = urd
@@ -476,75 +479,76 @@ def _tip_velocity(state, model):
 
 
 @numba.njit(cache=True)
-def _accrue(est, slot, amount):
-    """Add ``amount`` (>= 0) to the accumulated normalized penalty ``est[slot]``, capped at
+def _accrue(episode, slot, amount):
+    """Add ``amount`` (>= 0) to the accumulated normalized penalty ``episode[slot]``, capped at
     1 over the episode; returns the part added (the step's penalty before its weight)."""
-    room = max(1.0 - est[slot], 0.0)
+    room = max(1.0 - episode[slot], 0.0)
     take = min(amount, room)
-    est[slot] += take
+    episode[slot] += take
     return take
 
 
 @numba.njit(cache=True)
-def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
+def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
                  u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic):
     """Reward, success test, observation and info after the physics of one step."""
-    task = int(cfg[C_TASK])
-    dt = cfg[C_DT]
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    t1 = est[E_T] + dt
-    est[E_T] = t1
-    est[E_STEPS] += 1.0
-    est[E_P] = p1
-    est[E_ALPHA] = a1
-    est[E_PRATE] = (p1 - p0) / dt
-    est[E_ARATE] = (a1 - a0) / dt
-    est[E_U2_ABS_MAX] = max(est[E_U2_ABS_MAX], abs(u2))
-    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    task = int(consts[C_TASK])
+    dt = consts[C_DT]
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    t1 = episode[E_T] + dt
+    episode[E_T] = t1
+    episode[E_STEPS] += 1.0
+    episode[E_P] = p1
+    episode[E_ALPHA] = a1
+    episode[E_PRATE] = (p1 - p0) / dt
+    episode[E_ARATE] = (a1 - a0) / dt
+    episode[E_U2_ABS_MAX] = max(episode[E_U2_ABS_MAX], abs(u2))
+    omega2 = table_lookup(tab, 0, consts, a1, p1)
     # ---- success test (Restabilize, Tilt)
     if outcome == OUTCOME_RUNNING and task != TASK_TRACK:
-        ok = (p1 >= cfg[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= cfg[C_STRAIGHT_TOL]
+        ok = (p1 >= consts[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= consts[C_STRAIGHT_TOL]
               and settled)
         if task == TASK_TILT:
-            ok = ok and abs(a1 - cfg[C_ALPHA_TARGET]) <= cfg[C_TILT_TOL]
+            ok = ok and abs(a1 - consts[C_ALPHA_TARGET]) <= consts[C_TILT_TOL]
         if ok:
-            est[E_HOLD] += dt
+            episode[E_HOLD] += dt
         else:
-            est[E_HOLD] = 0.0
-        if est[E_HOLD] >= cfg[C_HOLD_TIME] - 1e-9 * dt:
+            episode[E_HOLD] = 0.0
+        if episode[E_HOLD] >= consts[C_HOLD_TIME] - 1e-9 * dt:
             outcome = OUTCOME_SUCCESS
-            est[E_SUCCESS_TIME] = t1 - est[E_HOLD]
+            episode[E_SUCCESS_TIME] = t1 - episode[E_HOLD]
     # ---- reward terms (module docstring: each accumulated penalty is capped at its weight)
-    pg = cfg[C_P_GOAL]
-    step_frac = dt / cfg[C_REWARD_HORIZON]
+    pg = consts[C_P_GOAL]
+    step_frac = dt / consts[C_REWARD_HORIZON]
     r_time = 0.0
     r_progress = 0.0
     r_tilt = 0.0
     r_tracking = 0.0
     u_ref = 0.0
     if task != TASK_TRACK:
-        r_time = -cfg[C_W_TIME] * _accrue(est, E_ACC_TIME, step_frac)
-        r_progress = cfg[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
+        r_time = -consts[C_W_TIME] * _accrue(episode, E_ACC_TIME, step_frac)
+        r_progress = consts[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
         if task == TASK_TILT:
-            span = max(cfg[C_ALPHA_HI] - cfg[C_ALPHA_LO], 1e-12)
-            at = cfg[C_ALPHA_TARGET]
-            r_tilt = -cfg[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
+            span = max(consts[C_ALPHA_HI] - consts[C_ALPHA_LO], 1e-12)
+            at = consts[C_ALPHA_TARGET]
+            r_tilt = -consts[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
     else:
-        u_ref, urd = reference_deflection(t1, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
-        err = abs(u2 - u_ref) / cfg[C_REF_AMP]
-        est[E_ERR_SUM] += err
-        r_tracking = -cfg[C_W_TRACKING] * _accrue(est, E_ACC_TRACKING,
+        u_ref, urd = reference_deflection(t1, consts[C_REF_AMP], consts[C_REF_PERIOD])
+        err = abs(u2 - u_ref) / consts[C_REF_AMP]
+        episode[E_ERR_SUM] += err
+        r_tracking = -consts[C_W_TRACKING] * _accrue(episode, E_ACC_TRACKING,
                                                    min(err, 1.0) * step_frac)
-    r_dev = -cfg[C_W_DEVIATION] * _accrue(
-        est, E_ACC_DEVIATION, min(deviation / cfg[C_DEVIATION_SCALE], 1.0) * step_frac)
-    r_action = -cfg[C_W_ACTION] * _accrue(est, E_ACC_ACTION,
-                                          a2 / cfg[C_N_ACTIONS] * step_frac)
-    r_success = cfg[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
-    r_failure = -cfg[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
+    r_dev = -consts[C_W_DEVIATION] * _accrue(
+        episode, E_ACC_DEVIATION, min(deviation / consts[C_DEVIATION_SCALE], 1.0) * step_frac)
+    r_action = -consts[C_W_ACTION] * _accrue(episode, E_ACC_ACTION,
+                                          a2 / consts[C_N_ACTIONS] * step_frac)
+    r_success = consts[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
+    r_failure = -consts[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
     total = r_time + r_progress + r_dev + r_action + r_tilt + r_tracking + r_success + r_failure
-    est[E_OUTCOME] = outcome
-    est[E_DELTA] = deviation
-    _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot, omega2)
+    episode[E_OUTCOME] = outcome
+    episode[E_DELTA] = deviation
+    _observe(consts, episode, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
+             omega2)
     info[I_REWARD] = total
     info[I_R_TIME] = r_time
     info[I_R_PROGRESS] = r_progress
@@ -565,15 +569,15 @@ def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, 
     info[I_U2_EQ] = q[qs.QS_U2]
     info[I_OMEGA2] = omega2
     info[I_DEVIATION] = deviation
-    info[I_HOLD] = est[E_HOLD]
+    info[I_HOLD] = episode[E_HOLD]
     info[I_U_REF] = u_ref
-    info[I_TRACK_ERR] = est[E_ERR_SUM] / est[E_STEPS]
+    info[I_TRACK_ERR] = episode[E_ERR_SUM] / episode[E_STEPS]
     info[I_MODEL_STATUS] = model_status
-    info[I_SUCCESS_TIME] = est[E_SUCCESS_TIME]
+    info[I_SUCCESS_TIME] = episode[E_SUCCESS_TIME]
     info[I_P_GOAL] = pg
-    info[I_U2_ABS_MAX] = est[E_U2_ABS_MAX]
+    info[I_U2_ABS_MAX] = episode[E_U2_ABS_MAX]
     info[I_KINETIC] = kinetic
-    _scene_info(cfg, info)
+    _scene_info(consts, info)
     return outcome
 
 
@@ -592,7 +596,7 @@ def _qs_outcome(status):
 
 # ============================================================================ steps
 @numba.njit(cache=True)
-def step_qs(action, cfg, est, tab, bounds, obs, info):
+def step_qs(action, consts, episode, tab, bounds, obs, info):
     """One control step of the quasistatic fidelity. Returns the outcome (``OUTCOME_*``).
 
     The rod is the quasi-static state itself. Its validity estimate, the lag of a linear
@@ -602,50 +606,50 @@ def step_qs(action, cfg, est, tab, bounds, obs, info):
     (``delta <= settle_tol``); ``delta > validity_tol`` ends the episode
     (``quasistatic_invalid``): the quasistatic model cannot represent that trajectory.
     """
-    if est[E_OUTCOME] != 0.0:
+    if episode[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
-    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
-    return _qs_physics(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, True)
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    return _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, True)
 
 
 @numba.njit(cache=True)
-def _qs_validity(cfg, tab, a1, p1, du1, du2):
+def _qs_validity(consts, tab, a1, p1, du1, du2):
     """``delta = |d(u1, u2)_eq/dt| / omega_1`` [lbar] (see :func:`step_qs`)."""
-    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    omega2 = table_lookup(tab, 0, consts, a1, p1)
     if omega2 > 0.0:
         return math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
     return np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
 
 
 @numba.njit(cache=True)
-def _qs_physics(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict):
+def _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict):
     """The quasistatic step after the controls (``strict``: a too fast step ends the
     episode as ``quasistatic_invalid``)."""
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     u1_old = q[qs.QS_U1]
     u2_old = q[qs.QS_U2]
     l_old = q[qs.QS_L]
-    scr = est[E_SCR0:E_SCR0 + 4]
-    status = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
-    dt = cfg[C_DT]
-    delta = _qs_validity(cfg, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
+    scr = episode[E_SCR0:E_SCR0 + 4]
+    status = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr)
+    dt = consts[C_DT]
+    delta = _qs_validity(consts, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
                          (q[qs.QS_U2] - u2_old) / dt)
-    return _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status,
+    return _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status,
                       u2_old, l_old, delta)
 
 
 @numba.njit(cache=True)
-def _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status, u2_old,
+def _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status, u2_old,
                l_old, delta):
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     outcome = _qs_outcome(status)
-    dt = cfg[C_DT]
-    if strict and outcome == OUTCOME_RUNNING and delta > cfg[C_VALIDITY_TOL]:
+    dt = consts[C_DT]
+    if strict and outcome == OUTCOME_RUNNING and delta > consts[C_VALIDITY_TOL]:
         outcome = OUTCOME_QS_INVALID
-    settled = delta <= cfg[C_SETTLE_TOL]
+    settled = delta <= consts[C_SETTLE_TOL]
     dev = min(delta, 10.0)
-    est[E_QS_DELTA] = delta
-    return _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+    episode[E_QS_DELTA] = delta
+    return _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                         q[qs.QS_L], q[qs.QS_U1], q[qs.QS_U2], q[qs.QS_THETA],
                         (q[qs.QS_L] - l_old) / dt, (q[qs.QS_U2] - u2_old) / dt, dev, settled,
                         status, 0.0)
@@ -665,7 +669,7 @@ def _dyn_outcome(status):
 
 
 @numba.njit(cache=True)
-def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
+def step_dyn_model(action, consts, episode, tab, bounds, model, work, obs, info):
     """One control step of the dynamic fidelity (the Ritz model, :func:`step_rod`), with
     the quasi-static reference advanced alongside. Returns the outcome.
 
@@ -675,27 +679,27 @@ def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
     (``tab[1]``) for ``jump_dwell`` [T0]. Settled: ``|l_in - l_eq|`` and ``|u2 - u2_eq|`` at
     most ``settle_tol``.
     """
-    if est[E_OUTCOME] != 0.0:
+    if episode[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
-    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
-    return _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    return _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
 
 
 @numba.njit(cache=True)
-def _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2):
+def _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2):
     """The dynamic step after the controls (see :func:`step_dyn_model`)."""
     n_dyn = 2 * model.phi.shape[0] + 2
-    y = est[E_DYN:E_DYN + n_dyn]
-    dt = cfg[C_DT]
-    status = step_rod(y, p0, p1, a0, a1, cfg[C_DYP0:C_DYP0 + 3], dt, model, work)
+    y = episode[E_DYN:E_DYN + n_dyn]
+    dt = consts[C_DT]
+    status = step_rod(y, p0, p1, a0, a1, consts[C_DYP0:C_DYP0 + 3], dt, model, work)
     outcome = _dyn_outcome(status)
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    scr = est[E_SCR0:E_SCR0 + 4]
-    qstatus = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    scr = episode[E_SCR0:E_SCR0 + 4]
+    qstatus = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr)
     if outcome == OUTCOME_RUNNING and qstatus != qs.STATUS_OK:
         outcome = _qs_outcome(qstatus)
     n = n_dyn // 2
-    tip = est[E_SCR0:E_SCR0 + 2]
+    tip = episode[E_SCR0:E_SCR0 + 2]
     tip_position(y, model, work, tip)
     x_tip = tip[0]
     u2 = tip[1]
@@ -705,20 +709,20 @@ def _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, 
     vx, vy = _tip_velocity(y, model)
     l_in = y[0]
     # jump past the saddle, sustained
-    saddle = table_lookup(tab, 1, cfg, a1, p1)
+    saddle = table_lookup(tab, 1, consts, a1, p1)
     if th_tip > saddle:
-        est[E_DWELL] += dt
+        episode[E_DWELL] += dt
     else:
-        est[E_DWELL] = 0.0
-    if outcome == OUTCOME_RUNNING and est[E_DWELL] >= cfg[C_JUMP_DWELL] - 1e-9 * dt:
+        episode[E_DWELL] = 0.0
+    if outcome == OUTCOME_RUNNING and episode[E_DWELL] >= consts[C_JUMP_DWELL] - 1e-9 * dt:
         outcome = OUTCOME_JUMPED
     dl = abs(l_in - q[qs.QS_L])
     du = abs(u2 - q[qs.QS_U2])
-    settled = dl <= cfg[C_SETTLE_TOL] and du <= cfg[C_SETTLE_TOL]
-    en = est[E_SCR0:E_SCR0 + 4]
-    energies(y, 0.0, 0.0, cfg[C_DYP0:C_DYP0 + 3], model, work, en)
+    settled = dl <= consts[C_SETTLE_TOL] and du <= consts[C_SETTLE_TOL]
+    en = episode[E_SCR0:E_SCR0 + 4]
+    energies(y, 0.0, 0.0, consts[C_DYP0:C_DYP0 + 3], model, work, en)
     kin = en[0]  # kinetic energy [B/lbar]
-    out = _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+    out = _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                        l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin)
     info[I_SADDLE] = saddle
     info[I_DYNAMIC_ACTIVE] = 1.0
@@ -726,22 +730,22 @@ def _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, 
 
 
 @numba.njit(cache=True)
-def step_dyn(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+def step_dyn(action, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
              settings, work, obs, info):
     """:func:`step_dyn_model` with the model's tables passed as arrays (a namedtuple argument
     costs microseconds of dispatch; built here inside the compiled code instead)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
-    return step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+    return step_dyn_model(action, consts, episode, tab, bounds, model, work, obs, info)
 
 
 # ============================================================================ adaptive
 @numba.njit(cache=True)
-def _equilibrium_coordinates(q_out, est, p, alpha, cfg, model, proj, work):
+def _equilibrium_coordinates(q_out, episode, p, alpha, consts, model, proj, work):
     """Ritz coordinates ``(l_in, a_1..a_N)`` of the equilibrium near the quasi-static state
     at load ``p`` and tilt ``alpha``: Newton on ``grad V = 0`` (:mod:`dynamics.model`) from
     the guess ``l_in = l_eq``, ``theta(xi) = theta_tip (2 xi - xi^2)`` projected on the
     modes by ``proj`` (N, G). Keeps the guess if Newton fails. Allocates (a switch only)."""
-    qst = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    qst = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     N, G = proj.shape
     th_tip = qst[qs.QS_THETA]
     q_out[0] = qst[qs.QS_L]
@@ -754,7 +758,7 @@ def _equilibrium_coordinates(q_out, est, p, alpha, cfg, model, proj, work):
     trial = q_out.copy()
     Kmat = np.empty((N + 1, N + 1))
     grad = np.empty(N + 1)
-    it = _static_newton(trial, p * cfg[C_K], alpha, cfg[C_DYP0:C_DYP0 + 3], model, work,
+    it = _static_newton(trial, p * consts[C_K], alpha, consts[C_DYP0:C_DYP0 + 3], model, work,
                         1e-10, 30, Kmat, grad)
     if it >= 0:
         for i in range(N + 1):
@@ -762,131 +766,131 @@ def _equilibrium_coordinates(q_out, est, p, alpha, cfg, model, proj, work):
 
 
 @numba.njit(cache=True)
-def step_auto_model(action, cfg, est, tab, bounds, model, proj, work, obs, info):
+def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs, info):
     """One control step of the adaptive fidelity (``model="auto"``): quasistatic while its
     validity estimate ``delta`` (:func:`step_qs`) is at most ``validity_tol``; on the first
     step where it is not, the Ritz model is started from the equilibrium at the step's start
     with the velocity of the equilibrium under the step's controls, ``(q_eq(p1, a1) -
     q_eq(p0, a0)) / dt``, and integrated (:func:`step_dyn_model`'s physics); it hands back
     to the quasistatic model once ``|l_in - l_eq| + |u2 - u2_eq| <= settle_tol`` has held
-    for ``cfg[C_SETTLE_HOLD]`` [T0] and ``delta`` is within ``validity_tol / 2``.
+    for ``consts[C_SETTLE_HOLD]`` [T0] and ``delta`` is within ``validity_tol / 2``.
     ``info["dynamic_active"]`` says which ran this step. Returns the outcome."""
-    if est[E_OUTCOME] != 0.0:
+    if episode[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
-    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
-    dt = cfg[C_DT]
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    dt = consts[C_DT]
     n = model.phi.shape[0] + 1
-    y = est[E_DYN:E_DYN + 2 * n]
-    qst = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    if est[E_MODE] == 0.0:
+    y = episode[E_DYN:E_DYN + 2 * n]
+    qst = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    if episode[E_MODE] == 0.0:
         # the quasistatic step, kept if valid (else undone and the dynamic model started)
         for i in range(qs.QS_STATE_SIZE):
-            est[E_QS_SAVE0 + i] = qst[i]
+            episode[E_QS_SAVE0 + i] = qst[i]
         u1_old = qst[qs.QS_U1]
         u2_old = qst[qs.QS_U2]
         l_old = qst[qs.QS_L]
-        status = qs.qs_step(qst, p1, a1, cfg[C_QSP0:C_QSP0 + 3], est[E_SCR0:E_SCR0 + 4])
-        delta = _qs_validity(cfg, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+        status = qs.qs_step(qst, p1, a1, consts[C_QSP0:C_QSP0 + 3], episode[E_SCR0:E_SCR0 + 4])
+        delta = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
                              (qst[qs.QS_U2] - u2_old) / dt)
-        if delta <= cfg[C_VALIDITY_TOL] or status != qs.STATUS_OK:
-            out = _qs_finish(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, False,
+        if delta <= consts[C_VALIDITY_TOL] or status != qs.STATUS_OK:
+            out = _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, False,
                              status, u2_old, l_old, delta)
             info[I_DYNAMIC_ACTIVE] = 0.0
-            info[I_SWITCHES] = est[E_SWITCHES]
+            info[I_SWITCHES] = episode[E_SWITCHES]
             return out
         for i in range(qs.QS_STATE_SIZE):
-            qst[i] = est[E_QS_SAVE0 + i]
+            qst[i] = episode[E_QS_SAVE0 + i]
         # switch: the equilibrium at (p0, a0) and its rate under the step's controls
         q0 = np.empty(n)
         q1 = np.empty(n)
-        _equilibrium_coordinates(q0, est, p0, a0, cfg, model, proj, work)
+        _equilibrium_coordinates(q0, episode, p0, a0, consts, model, proj, work)
         for i in range(n):
             q1[i] = q0[i]
         ok = True
         trial1 = q1.copy()
         Kmat = np.empty((n, n))
         grad = np.empty(n)
-        it = _static_newton(trial1, p1 * cfg[C_K], a1, cfg[C_DYP0:C_DYP0 + 3], model, work,
+        it = _static_newton(trial1, p1 * consts[C_K], a1, consts[C_DYP0:C_DYP0 + 3], model, work,
                             1e-10, 30, Kmat, grad)
         ok = it >= 0
         for i in range(n):
             y[i] = q0[i]
             y[n + i] = (trial1[i] - q0[i]) / dt if ok else 0.0
-        est[E_MODE] = 1.0
-        est[E_SETTLED_TIME] = 0.0
-        est[E_SWITCHES] += 1.0
+        episode[E_MODE] = 1.0
+        episode[E_SETTLED_TIME] = 0.0
+        episode[E_SWITCHES] += 1.0
     u1_old = qst[qs.QS_U1]
     u2_old = qst[qs.QS_U2]
-    out = _dyn_physics(cfg, est, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
-    est[E_QS_DELTA] = _qs_validity(cfg, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+    out = _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+    episode[E_QS_DELTA] = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
                                    (qst[qs.QS_U2] - u2_old) / dt)
     info[I_DYNAMIC_ACTIVE] = 1.0
     # settled long enough, and slow enough for the quasistatic model: hand back
-    if info[I_DEVIATION] <= cfg[C_SETTLE_TOL]:
-        est[E_SETTLED_TIME] += dt
+    if info[I_DEVIATION] <= consts[C_SETTLE_TOL]:
+        episode[E_SETTLED_TIME] += dt
     else:
-        est[E_SETTLED_TIME] = 0.0
-    if (out == OUTCOME_RUNNING and est[E_SETTLED_TIME] >= cfg[C_SETTLE_HOLD] - 1e-9 * dt
-            and est[E_QS_DELTA] <= 0.5 * cfg[C_VALIDITY_TOL]):
-        est[E_MODE] = 0.0
-    info[I_SWITCHES] = est[E_SWITCHES]
+        episode[E_SETTLED_TIME] = 0.0
+    if (out == OUTCOME_RUNNING and episode[E_SETTLED_TIME] >= consts[C_SETTLE_HOLD] - 1e-9 * dt
+            and episode[E_QS_DELTA] <= 0.5 * consts[C_VALIDITY_TOL]):
+        episode[E_MODE] = 0.0
+    info[I_SWITCHES] = episode[E_SWITCHES]
     return out
 
 
 @numba.njit(cache=True)
-def step_auto(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+def step_auto(action, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
               settings, proj, work, obs, info):
     """:func:`step_auto_model` with the model's tables passed as arrays."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
-    return step_auto_model(action, cfg, est, tab, bounds, model, proj, work, obs, info)
+    return step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs, info)
 
 
 # ============================================================================ batches
 # Each row loop is written once (a plain Python function over the batch's rows) and compiled
 # twice: with numba.prange in parallel for large batches, and in one thread for small ones,
 # where waking the worker threads costs more than the steps (same arguments, same results).
-def _qs_rows(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
-    """:func:`step_qs` over a batch: ``actions`` (B, 2), ``cfg`` (B, NC), ``est`` (B, NE),
+def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, skip):
+    """:func:`step_qs` over a batch: ``actions`` (B, 2), ``consts`` (B, NC), ``episode`` (B, NE),
     ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
     ``outcome`` (B,) int64; rows with ``skip[b]`` (B,) bool are left alone."""
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
+            outcome[b] = step_qs(actions[b], consts[b], episode[b], tab, bounds, obs[b], info[b])
 
 
-def _dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+def _dyn_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
               settings, work, obs, info, outcome, skip):
     """:func:`step_dyn` over a batch (``work`` (B, W), one row per env)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
+            outcome[b] = step_dyn_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                         work[b], obs[b], info[b])
 
 
-def _auto_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
                settings, proj, work, obs, info, outcome, skip):
     """:func:`step_auto` over a batch (``work`` (B, W), one row per env)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_auto_model(actions[b], cfg[b], est[b], tab, bounds, model, proj,
-                                         work[b], obs[b], info[b])
+            outcome[b] = step_auto_model(actions[b], consts[b], episode[b], tab, bounds, model,
+                                         proj, work[b], obs[b], info[b])
 
 
-def _reset_rows(mask, cfg, est, tab, bounds, obs, info, outcome):
+def _reset_rows(mask, consts, episode, tab, bounds, obs, info, outcome):
     """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
-            outcome[b] = reset_scene(cfg[b], est[b], tab, bounds, obs[b], info[b])
+            outcome[b] = reset_scene(consts[b], episode[b], tab, bounds, obs[b], info[b])
 
 
-def _reset_drawn_rows(mask, template, scene_tab, draws, cfg, est, tab, bounds, obs, info,
+def _reset_drawn_rows(mask, template, scene_tab, draws, consts, episode, tab, bounds, obs, info,
                       outcome):
     """:func:`reset_drawn` for the rows with ``mask[b]`` (``draws`` (B, n_draws))."""
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
-            outcome[b] = reset_drawn(template, scene_tab, draws[b], cfg[b], est[b], tab,
+            outcome[b] = reset_drawn(template, scene_tab, draws[b], consts[b], episode[b], tab,
                                      bounds, obs[b], info[b])
 
 
