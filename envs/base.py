@@ -93,6 +93,60 @@ TASK_ARGUMENTS = {
                  tilt_tol=math.radians(0.5), control_load=True, load_ramp_time=20.0),
     "track": dict(reference_period=20.0, reference_amplitude=0.6),
 }
+#: The documentation of every argument: name -> (allowed values and unit, meaning); the
+#: class docstrings' argument tables are generated from it (:func:`argument_table`) and
+#: the defaults come from :data:`COMMON_ARGUMENTS` / :data:`TASK_ARGUMENTS`.
+ARGUMENT_DOCS = {
+    "q": ("[0.05, 0.95]", "stiffness ratio 16 k lbar^3 / (27 pi^2 B)"),
+    "alpha": ("usable tilts [rad]", "tilt (Tilt: working tilt > alpha_max(q)); None: default"),
+    "lhat": ("[0.05, 4] lbar", "inside length lhat / lbar"),
+    "damping": ("[0, 10]", "viscous damping c [sqrt(gamma B)/lbar^2]"),
+    "dt": ("(0, 1] T0", "control step"),
+    "model": ("quasistatic|modal|reference|auto", "fidelity (auto: adaptive)"),
+    "n_modes": ("1..32", "modes of the modal model"),
+    "tolerance": ("> 0 lbar", "tip error the dynamic part of model='auto' must meet"),
+    "max_load_rate": ("(0, 100] 1/T0", "load rate at a = 1"),
+    "reward_weights": ("dict", "weights overriding the defaults (keys: the reward terms)"),
+    "straight_tol": ("[1e-4, 0.1] lbar", "straightness of success"),
+    "settle_tol": ("[1e-5, 0.5] lbar", "vibration of success"),
+    "hold_time": ("[0, 1000] T0", "settling hold; None: half the axial period"),
+    "validity_tol": ("[1e-4, 10] lbar", "quasistatic validity bound (auto: switch)"),
+    "jump_dwell": ("[0, 100] T0", "time beyond the saddle that counts as a jump"),
+    "load_margin": ("[0, 0.9]", "p_max as a fraction from p_goal to full insertion"),
+    "alpha_range": ("pair in the usable tilts", "per-episode tilt range (lo, hi) [rad]"),
+    "reward_horizon": ("> 0 T0", "H of the penalties; None: the registered time limit"),
+    "deviation_scale": ("[1e-4, 10] lbar", "deviation at which its penalty saturates"),
+    "action_delay": ("0..100 steps", "whole control steps between an action and its effect"),
+    "observation_noise": ("[0, 10], 1 or 16", "std of Gaussian noise per observed entry"),
+    "tilt_range": ("pair [rad]", "the tilt's range; its low end below alpha_max(q)"),
+    "max_tilt_rate": ("(0, 10] rad/T0", "tilt rate at a = 1"),
+    "tilt_tol": ("(0, 0.2] rad", "tilt tolerance of success"),
+    "control_load": ("True|False", "the agent also sets the load rate"),
+    "load_ramp_time": ("(0, 1e4] T0", "with control_load=False: the load ramp"),
+    "reference_period": ("[0.1, 1e4] T0 or pair", "period of the reference"),
+    "reference_amplitude": ("[0.01, 0.95] or pair", "reference amplitude / u2_max"),
+}
+
+
+def argument_table(task, indent="    "):
+    """The reST table of ``task``'s arguments (name, default, allowed, meaning)."""
+    rows = [(n, _default_text(n, d), *ARGUMENT_DOCS[n])
+            for n, d in dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[task]).items()]
+    rows.append(("render_mode", "None", "rgb_array|human", "rendering"))
+    widths = [max(len(r[i]) for r in rows + [("name", "default", "allowed", "meaning")])
+              for i in range(4)]
+    rule = indent + "  ".join("=" * w for w in widths)
+    fmt = lambda r: indent + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa
+    return "\n".join([rule, fmt(("name", "default", "allowed", "meaning")), rule]
+                     + [fmt(r) for r in rows] + [rule])
+
+
+def _default_text(name, default):
+    if name in ("max_tilt_rate", "tilt_tol"):
+        return f"{math.degrees(default):g} deg" + ("/T0" if name == "max_tilt_rate" else "")
+    return repr(default) if isinstance(default, str) else f"{default}"
+
+
 #: The stiffness ratios and inside lengths the tasks support (tested by the fuzz test).
 Q_RANGE = (0.05, 0.95)
 LHAT_RANGE = (0.05, 4.0)

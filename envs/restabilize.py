@@ -2,28 +2,32 @@
 
 from __future__ import annotations
 
-from .base import RodSleeveEnv
+from .base import RodSleeveEnv, argument_table
 
 __all__ = ["RestabilizeEnv"]
 
 _COMMON_OBS = """
-    ===  ==========  ==================================================  ===============
-    idx  name        meaning                                             unit
-    ===  ==========  ==================================================  ===============
-    0    p           load ``P / (k lbar)``                               1
-    1    p_rate      load rate over the last step                        1/T0
-    2    alpha       tilt of the sleeve from the load line               rad
-    3    alpha_rate  tilt rate over the last step                        rad/T0
-    4    l_in        sleeve-exit coordinate (> 0 inserted)               lbar
-    5    u1          tip displacement along the sleeve axis              lbar
-    6    u2          tip deflection across the sleeve axis               lbar
-    7    theta_tip   tip rotation                                        rad
-    8    l_in_rate   ``d l_in / dt``                                     lbar/T0
-    9    u2_rate     ``d u2 / dt``                                       lbar/T0
-    10   l_eq        oracle: quasi-static exit coordinate at (p, alpha)  lbar
-    11   u2_eq       oracle: quasi-static tip deflection at (p, alpha)   lbar
-    12   omega2_1    oracle: lowest ``omega^2`` of the quasi-static rod  Omega^2
-    ===  ==========  ==================================================  ===============
+    Each entry is the raw value (clipped to its raw bound) divided by its scale, a power of
+    two (``config.obs_scale``; docs/envs.md), so that the observation is of order one; the
+    raw values are in ``info``.
+
+    ===  ==========  ==================================================  =======  =====
+    idx  name        meaning                                             unit     scale
+    ===  ==========  ==================================================  =======  =====
+    0    p           load ``P / (k lbar)``                               1        1
+    1    p_rate      load rate over the last step                        1/T0     ~rate
+    2    alpha       tilt of the sleeve from the load line               rad      0.5
+    3    alpha_rate  tilt rate over the last step                        rad/T0   ~rate
+    4    l_in        sleeve-exit coordinate (> 0 inserted)               lbar     1
+    5    u1          tip displacement along the sleeve axis              lbar     0.25
+    6    u2          tip deflection across the sleeve axis               lbar     0.25
+    7    theta_tip   tip rotation                                        rad      1
+    8    l_in_rate   ``d l_in / dt``                                     lbar/T0  1
+    9    u2_rate     ``d u2 / dt``                                       lbar/T0  2
+    10   l_eq        oracle: quasi-static exit coordinate at (p, alpha)  lbar     1
+    11   u2_eq       oracle: quasi-static tip deflection at (p, alpha)   lbar     0.25
+    12   omega2_1    oracle: lowest ``omega^2`` of the quasi-static rod  Omega^2  0.125
+    ===  ==========  ==================================================  =======  =====
 """
 
 
@@ -47,31 +51,38 @@ class RestabilizeEnv(RodSleeveEnv):
 
     ## Action Space
     ``Box(-1, 1, (1,), float32)``: the load rate ``dp/dt = a * max_load_rate`` [1/T0] over the
-    next control step (values outside [-1, 1] are clipped; NaN raises ``ValueError``). The
-    load stays in ``[0, p_max]``, ``p_max = p_goal + load_margin (1/cos(alpha) - p_goal)``.
+    next control step (values outside [-1, 1] are clipped; a wrong shape, a non-numeric or a
+    non-finite action raises ``ValueError``). The load stays in ``[0, p_max]``,
+    ``p_max = p_goal + load_margin (1/cos(alpha) - p_goal)``. With ``action_delay = d`` the
+    action takes effect ``d`` steps later.
 
     ## Observation Space
-    ``Box(float32, (16,))``, bounded (values are clipped to the bounds):
+    ``Box(float32, (16,))``, bounded:
     {_COMMON_OBS}
-    13: ``p_goal`` [1]; 14: progress of the settling hold ``hold / hold_time`` [1];
-    15: time since reset [T0]. With ``model="quasistatic"`` the rates are finite differences
-    over the step and ``l_in, u1, u2, theta_tip`` are the quasi-static ones.
+    13: ``p_goal`` [1] (scale 1); 14: progress of the settling hold ``hold / hold_time`` [1]
+    (1); 15: time since reset [T0] (the power of two nearest ``reward_horizon``: 64). With
+    ``model="quasistatic"`` the rates are finite differences over the step and ``l_in, u1,
+    u2, theta_tip`` are the quasi-static ones. ``observation_noise`` adds seeded Gaussian
+    noise (observation units).
 
     ## Rewards
     ``r = r_time + r_progress + r_deviation + r_action + r_success + r_failure`` per step of
-    length ``dt``, each term in ``info`` as ``reward_<name>``:
+    length ``dt``, each term in ``info`` as ``reward_<name>``; ``H = reward_horizon`` (75 T0)
+    and every accumulating penalty capped so that its episode total is at most its weight:
 
-    - ``time = -w_time dt``;
+    - ``time = -w_time dt / H``;
     - ``progress = w_progress [min(p', p_goal) - min(p, p_goal)] / p_goal`` (potential-based);
-    - ``deviation = -w_deviation D dt``, ``D = |l_in - l_eq| + |u2 - u2_eq|`` (dynamic models:
-      vibration about the oracle's quasi-static state), or the quasistatic model's validity
-      estimate ``delta`` (below);
-    - ``action = -w_action a^2 dt``;
+    - ``deviation = -w_deviation min(D / deviation_scale, 1) dt / H``,
+      ``D = |l_in - l_eq| + |u2 - u2_eq|`` (dynamic models: vibration about the oracle's
+      quasi-static state), or the quasistatic model's validity estimate ``delta`` (below);
+    - ``action = -w_action a^2 dt / H``;
     - ``success = +w_success`` on the step that completes the settling hold;
     - ``failure = -w_failure`` on a failing step.
 
-    Weights (``reward_weights`` keys, defaults): time 1, progress 10, deviation 10,
-    action 0.01, success 10, failure 10.
+    Weights (``reward_weights`` keys, defaults): time 1, progress 1, deviation 1, action 0.1,
+    success 5, failure 5. Bound (any action sequence): a success returns at least
+    ``w_success + w_progress - w_time - w_deviation - w_action`` (3.9), any other episode at
+    most ``w_progress`` (1, ``spec.reward_threshold``), a failure at most -4.
 
     ## Starting State
     The straight, unloaded rod at rest, ``l_in = 0``, at tilt ``alpha`` (or drawn from
@@ -95,36 +106,25 @@ class RestabilizeEnv(RodSleeveEnv):
       ``delta = |d u_eq/dt| / omega_1`` [lbar] (the lag of a linear oscillator of the
       current lowest frequency behind a static response moving at the current rate) exceeds
       ``validity_tol``: the quasistatic model cannot represent such a fast ramp. This is what
-      makes full throttle fail in the quasistatic fidelity, which has no vibration.
+      makes full throttle fail in the quasistatic fidelity, which has no vibration
+      (``model="auto"`` runs the dynamic model instead).
     ### Truncation
-    At ``max_episode_steps`` (registration: 1500 steps = 75 T0 at the default ``dt``).
+    At ``max_episode_steps`` (registration: 1500 steps = 75 T0 at the default ``dt``); that
+    step reports ``info["outcome"] == "truncated"``.
 
     ## Arguments
-    ==================  ===========  ====================================================
-    q                   0.3          stiffness ratio ``16 k lbar^3 / (27 pi^2 B)``, in (0, 1)
-    alpha               20 deg       tilt [rad], in ``[1e-4, alpha_max(q)]`` (checked)
-    lhat                0.5          inside length ``lhat / lbar`` in [0, 4]
-    damping             0.05         viscous damping ``c`` [sqrt(gamma B)/lbar^2]
-    dt                  0.05         control step [T0]
-    model               "modal"      "quasistatic", "modal", "reference" or "auto"
-    n_modes             4            modes of the modal model (1..32)
-    tolerance           1e-3         tip error [lbar] that ``model="auto"`` must meet
-    max_load_rate       1.0          load rate at ``a = 1`` [1/T0]
-    straight_tol        0.01         straightness of success [lbar]
-    settle_tol          0.01         vibration of success [lbar]
-    hold_time           None         settling hold [T0]; None: half the axial period
-    validity_tol        0.05         quasistatic validity bound [lbar]
-    jump_dwell          1.0          time beyond the saddle that counts as a jump [T0]
-    load_margin         0.25         ``p_max`` as a fraction from ``p_goal`` to full insertion
-    alpha_range         None         per-episode tilt range (lo, hi) [rad]
-    reward_weights      None         dict overriding the weights above
-    render_mode         None         "rgb_array" or "human"
-    ==================  ===========  ====================================================
+    {_ARGUMENTS}
 
-    Reset options: ``alpha`` (a tilt or a range), ``damping`` (a number or a range).
+    Reset options: ``alpha`` (a tilt or a range in the usable tilts), ``damping`` (a number
+    or a range). Unknown and other tasks' keywords raise ``ValueError``; so does a
+    configuration whose tilts leave the usable set (``envs.base.usable_tilts``).
 
     ## Version History
-    - v0: first version.
-    """.replace("{_COMMON_OBS}", _COMMON_OBS)
+    - v0: first version; issue 12 (same id): the drawn tilt held for the episode, scenes
+      validated at construction, bounded rewards that rank outcomes, scaled observations,
+      ``model="auto"`` adaptive, ``action_delay``, ``observation_noise``, outcome
+      ``truncated``.
+    """.replace("{_COMMON_OBS}", _COMMON_OBS).replace("{_ARGUMENTS}",
+                                                      argument_table("restabilize").lstrip())
 
     task = "restabilize"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import RodSleeveEnv
+from .base import RodSleeveEnv, argument_table
 from .restabilize import _COMMON_OBS
 
 __all__ = ["TiltEnv"]
@@ -25,19 +25,23 @@ class TiltEnv(RodSleeveEnv):
     ## Action Space
     ``Box(-1, 1, (2,), float32)``: ``[load rate / max_load_rate, tilt rate / max_tilt_rate]``;
     with ``control_load=False``, ``Box(-1, 1, (1,))``: the tilt rate only, while the load
-    ramps at ``p_goal / load_ramp_time``. Clipped to [-1, 1]; NaN raises ``ValueError``.
+    ramps at ``p_goal / load_ramp_time``. Clipped to [-1, 1]; a wrong shape, a non-numeric or
+    a non-finite action raises ``ValueError``.
 
     ## Observation Space
     ``Box(float32, (16,))``, bounded:
     {_COMMON_OBS}
-    13: target tilt ``alpha_0`` [rad]; 14: ``p_goal`` at ``alpha_0`` [1]; 15: progress of the
-    settling hold [1].
+    13: target tilt ``alpha_0`` [rad] (scale 0.5); 14: ``p_goal`` at ``alpha_0`` [1] (1); 15:
+    progress of the settling hold [1] (1). The tilt rate's scale is the power of two nearest
+    ``max_tilt_rate`` (0.125).
 
     ## Rewards
     As Restabilize plus ``tilt = -w_tilt (|alpha' - alpha_0| - |alpha - alpha_0|) / span``
     (potential-based, ``span`` the width of ``tilt_range``; it sums to zero over an excursion
-    that returns). Defaults: time 1, progress 10, deviation 10, action 0.01, tilt 10,
-    success 10, failure 10.
+    that returns), ``H = reward_horizon`` = 100 T0, the action penalty over both actions
+    (``|a|^2 / 2``). Defaults: time 1, progress 1, deviation 1, action 0.1, tilt 1, success
+    5, failure 5. Bound: a success returns at least 2.9, any other episode at most 1
+    (``spec.reward_threshold``), a failure at most -4.
 
     ## Starting State
     The straight, unloaded rod at rest at ``alpha_0`` (``alpha`` or drawn from ``alpha_range``).
@@ -50,23 +54,17 @@ class TiltEnv(RodSleeveEnv):
     - failures as in Restabilize (``jumped`` includes the quasi-static reference snapping when
       the tilt is raised too early, at a load where its branch folds).
     ### Truncation
-    At ``max_episode_steps`` (registration: 2000 steps = 100 T0).
+    At ``max_episode_steps`` (registration: 2000 steps = 100 T0); outcome ``truncated``.
 
     ## Arguments
-    As Restabilize, and:
+    {_ARGUMENTS}
 
-    ==================  ==================  =============================================
-    alpha               alpha_max + 3 deg   working tilt ``alpha_0`` [rad], > alpha_max(q)
-    tilt_range          (alpha_0 - 10 deg,  the tilt's range [rad]; its low end must be
-                        alpha_0)            below alpha_max(q) (checked: else infeasible)
-    max_tilt_rate       10 deg/T0           tilt rate at ``a = 1`` [rad/T0]
-    tilt_tol            0.5 deg             tilt tolerance of success [rad]
-    control_load        True                the agent also sets the load rate
-    load_ramp_time      20                  with control_load=False: the load ramp [T0]
-    ==================  ==================  =============================================
+    ``alpha_range`` (the working tilts drawn per episode) must lie in (alpha_max(q),
+    tilt_range[1]] and have a goal; reset option ``alpha`` likewise.
 
     ## Version History
-    - v0: first version.
-    """.replace("{_COMMON_OBS}", _COMMON_OBS)
+    - v0: first version; issue 12 (same id): see :class:`envs.restabilize.RestabilizeEnv`.
+    """.replace("{_COMMON_OBS}", _COMMON_OBS).replace("{_ARGUMENTS}",
+                                                      argument_table("tilt").lstrip())
 
     task = "tilt"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import RodSleeveEnv
+from .base import RodSleeveEnv, argument_table
 from .restabilize import _COMMON_OBS
 
 __all__ = ["TrackEnv"]
@@ -28,12 +28,15 @@ class TrackEnv(RodSleeveEnv):
     ## Observation Space
     ``Box(float32, (16,))``, bounded:
     {_COMMON_OBS}
-    13: ``u_ref(t)`` [lbar]; 14: ``u_ref(t + dt)`` [lbar]; 15: ``d u_ref / dt`` [lbar/T0].
+    13: ``u_ref(t)`` [lbar] (scale 0.25); 14: ``u_ref(t + dt)`` [lbar] (0.25); 15:
+    ``d u_ref / dt`` [lbar/T0] (0.125).
 
     ## Rewards
-    ``r = tracking + action + failure``: ``tracking = -w_tracking |u2 - u_ref| / A dt``,
-    ``action = -w_action a^2 dt``, ``failure = -w_failure``. Defaults: tracking 1,
-    action 0.01, failure 10. ``info["tracking_error"]`` is the running mean of
+    ``r = tracking + action + failure``: ``tracking = -w_tracking min(|u2 - u_ref| / A, 1)
+    dt / H``, ``action = -w_action a^2 dt / H`` (``H = reward_horizon`` = 40 T0, each
+    penalty's episode total capped at its weight), ``failure = -w_failure``. Defaults:
+    tracking 1, action 0.1, failure 2: a failure (at most -2) returns less than any episode
+    that reaches the time limit (at least -1.1). ``info["tracking_error"]`` is the running mean of
     ``|u2 - u_ref| / A`` (the score: 0 is perfect).
 
     ## Starting State
@@ -44,16 +47,17 @@ class TrackEnv(RodSleeveEnv):
     Failures only (as Restabilize: ejected, jumped, fully inserted, diverged, quasistatic
     invalid).
     ### Truncation
-    At ``max_episode_steps`` (registration: 800 steps = 40 T0).
+    At ``max_episode_steps`` (registration: 800 steps = 40 T0); outcome ``truncated``.
 
     ## Arguments
-    As Restabilize (``alpha <= alpha_max(q)``), and ``reference_period`` (20 T0; a number or
-    a range to draw from) and ``reference_amplitude`` (0.6, fraction of ``u2_max``; a number
-    or a range). Reset options: ``alpha``, ``reference_period``, ``reference_amplitude``,
-    ``damping``.
+    {_ARGUMENTS}
+
+    Reset options: ``alpha``, ``reference_period``, ``reference_amplitude``, ``damping``
+    (each a number or a range).
 
     ## Version History
-    - v0: first version.
-    """.replace("{_COMMON_OBS}", _COMMON_OBS)
+    - v0: first version; issue 12 (same id): see :class:`envs.restabilize.RestabilizeEnv`.
+    """.replace("{_COMMON_OBS}", _COMMON_OBS).replace("{_ARGUMENTS}",
+                                                      argument_table("track").lstrip())
 
     task = "track"

@@ -516,3 +516,19 @@ def test_random_actions_on_auto_last_as_long_as_on_modal(env_id):
             n_steps.append(n)
         lengths[model] = np.median(n_steps)
     assert lengths["auto"] >= 20 and lengths["auto"] >= 20 * lengths["quasistatic"]
+
+
+def test_argument_tables_document_every_argument():
+    from envs.base import ARGUMENT_DOCS, COMMON_ARGUMENTS, TASK_ARGUMENTS
+    from envs.restabilize import RestabilizeEnv
+    from envs.tilt import TiltEnv
+    from envs.track import TrackEnv
+
+    every = set(COMMON_ARGUMENTS).union(*TASK_ARGUMENTS.values())
+    assert set(ARGUMENT_DOCS) == every
+    for cls, task in ((RestabilizeEnv, "restabilize"), (TiltEnv, "tilt"), (TrackEnv, "track")):
+        names = set(COMMON_ARGUMENTS) | set(TASK_ARGUMENTS[task])
+        for name in names:
+            assert f"\n    {name} " in cls.__doc__, (task, name)
+        for other in every - names:
+            assert f"\n    {other} " not in cls.__doc__, (task, other)
