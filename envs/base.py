@@ -23,6 +23,7 @@ from dynamics.validation import check_choice, check_int, check_real
 
 from . import _kernels as kernels
 from .fidelity import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE  # base -> fidelity, never back
+from .tasks import TASKS
 
 __all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
            "check_action", "observation_scales", "reward_bounds", "usable_tilts"]
@@ -35,14 +36,7 @@ MODELS = ("quasistatic", "modal", "reference", "auto")
 #: over an episode and the potential-based terms (progress, tilt) at most theirs, so that a
 #: success (``success`` > the sum of all the others) outranks every failure and time-out
 #: (docs/envs.md, "Reward bound").
-DEFAULT_REWARD_WEIGHTS = {
-    "restabilize": dict(time=1.0, progress=1.0, deviation=1.0, action=0.1, tilt=0.0,
-                        tracking=0.0, success=5.0, failure=5.0),
-    "tilt": dict(time=1.0, progress=1.0, deviation=1.0, action=0.1, tilt=1.0,
-                 tracking=0.0, success=5.0, failure=5.0),
-    "track": dict(time=0.0, progress=0.0, deviation=0.0, action=0.1, tilt=0.0,
-                  tracking=1.0, success=0.0, failure=2.0),
-}
+DEFAULT_REWARD_WEIGHTS = {name: dict(spec.reward_weights) for name, spec in TASKS.items()}
 
 
 def reward_bounds(weights, task):
@@ -53,7 +47,7 @@ def reward_bounds(weights, task):
     ``w_progress - w_failure``). Track has no success: ``success_min = nan``."""
     w = weights
     penalties = w["time"] + w["deviation"] + w["action"] + w["tilt"] + w["tracking"]
-    if task == "track":
+    if not TASKS[task].has_success:
         return math.nan, w["progress"]
     return w["success"] + w["progress"] - penalties, w["progress"]
 
@@ -61,8 +55,9 @@ def reward_bounds(weights, task):
 OBS_NAMES = ("p", "p_rate", "alpha", "alpha_rate", "l_in", "u1", "u2", "theta_tip",
              "l_in_rate", "u2_rate", "l_eq", "u2_eq", "omega2_1")
 
-_TASK_IDS = {"restabilize": kernels.TASK_RESTABILIZE, "tilt": kernels.TASK_TILT,
-             "track": kernels.TASK_TRACK}
+_TASK_IDS = {name: spec.kernel_id for name, spec in TASKS.items()}
+assert _TASK_IDS == {"restabilize": kernels.TASK_RESTABILIZE, "tilt": kernels.TASK_TILT,
+                     "track": kernels.TASK_TRACK}
 _HALF_PI = 0.5 * math.pi
 
 
@@ -87,12 +82,7 @@ COMMON_ARGUMENTS = dict(
     tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
     hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
     reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
-TASK_ARGUMENTS = {
-    "restabilize": {},
-    "tilt": dict(tilt_range=None, max_tilt_rate=math.radians(10.0),
-                 tilt_tol=math.radians(0.5), control_load=True, load_ramp_time=20.0),
-    "track": dict(reference_period=20.0, reference_amplitude=0.6),
-}
+TASK_ARGUMENTS = {name: dict(spec.arguments) for name, spec in TASKS.items()}
 #: The documentation of every argument: name -> (allowed values and unit, meaning); the
 #: class docstrings' argument tables are generated from it (:func:`argument_table`) and
 #: the defaults come from :data:`COMMON_ARGUMENTS` / :data:`TASK_ARGUMENTS`.
@@ -152,7 +142,7 @@ Q_RANGE = (0.05, 0.95)
 LHAT_RANGE = (0.05, 4.0)
 #: The reward horizon [T0] per task (the registered time limit at dt = 0.05): every
 #: accumulated penalty reaches its full weight only after this long (docs/envs.md).
-REWARD_HORIZON = {"restabilize": 75.0, "tilt": 100.0, "track": 40.0}
+REWARD_HORIZON = {name: spec.reward_horizon for name, spec in TASKS.items()}
 #: The largest tilt spacing [rad] of the per-scene cache of the oracle's goal, and its size.
 SCENE_GRID_STEP = math.radians(0.01)
 SCENE_GRID_MAX = 401
@@ -163,11 +153,10 @@ def _pow2(x):
     return 2.0 ** round(math.log2(x))
 
 
-#: The observation scales shared by every task (entries 0..12) and each task's last three,
-#: as powers of two; ``None`` marks the rate scales that follow the action's rates.
+#: The observation scales shared by every task (entries 0..12; each task's last three are in
+#: its spec), as powers of two; ``None`` marks the rate scales that follow the action rates.
 _COMMON_SCALES = (1.0, None, 0.5, None, 1.0, 0.25, 0.25, 1.0, 1.0, 2.0, 1.0, 0.25, 0.125)
-_TASK_SCALES = {"restabilize": (1.0, 1.0, None), "tilt": (0.5, 1.0, 1.0),
-                "track": (0.25, 0.25, 0.125)}
+
 
 
 def observation_scales(task, *, max_load_rate=1.0, max_tilt_rate=math.radians(10.0),
@@ -177,12 +166,12 @@ def observation_scales(task, *, max_load_rate=1.0, max_tilt_rate=math.radians(10
     ``obs * scale`` is the raw float32 value exactly: the load rate's is the power of two
     nearest ``max_load_rate``, the tilt rate's nearest ``max_tilt_rate`` (Tilt; else 1), the
     time's (Restabilize) nearest the reward horizon [T0]."""
-    check_choice("task", task, tuple(_TASK_IDS))
-    scales = list(_COMMON_SCALES) + list(_TASK_SCALES[task])
+    spec = TASKS[check_choice("task", task, tuple(_TASK_IDS))]
+    horizon = spec.reward_horizon if reward_horizon is None else reward_horizon
+    scales = list(_COMMON_SCALES) + [_pow2(horizon) if x is None else x
+                                     for x in spec.extra_obs_scales]
     scales[1] = _pow2(max_load_rate)
-    scales[3] = _pow2(max_tilt_rate) if task == "tilt" else 1.0
-    if task == "restabilize":
-        scales[15] = _pow2(REWARD_HORIZON[task] if reward_horizon is None else reward_horizon)
+    scales[3] = 1.0 if spec.fixed_tilt else _pow2(max_tilt_rate)
     return np.array(scales, dtype=float)
 
 
@@ -260,6 +249,7 @@ class EnvConfig:
         from dynamics.quasistatic import ALPHA_MIN
 
         self.task = check_choice("task", task, tuple(_TASK_IDS))
+        self.spec = TASKS[self.task]
         allowed = dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[self.task])
         for key in kwargs:
             if key not in allowed:
@@ -545,7 +535,7 @@ class EnvConfig:
         c[kernels.C_SCENE_A0] = self._scene_a0
         c[kernels.C_SCENE_DA] = self._scene_da
         c[kernels.C_SCENE_N] = self.scene_goals.shape[0]
-        c[kernels.C_FIXED_TILT] = 0.0 if self.task == "tilt" else 1.0
+        c[kernels.C_FIXED_TILT] = 1.0 if self.spec.fixed_tilt else 0.0
         c[kernels.C_SETTLE_HOLD] = self.hold_time
         self.n_draws = sum(int(r[1] != r[0]) for r in
                            (self.alpha_range, self.reference_period, self.reference_amplitude))
@@ -574,12 +564,7 @@ class EnvConfig:
         common = [(0.0, pb), (-rp, rp), (0.0, _HALF_PI), (-ra, ra), (-lh, 1.0), (-4.0 - lh, 1.0),
                   (-2.0, 2.0), (-2 * math.pi, 2 * math.pi), (-20.0, 20.0), (-50.0, 50.0),
                   (-lh, 1.0), (-2.0, 2.0), (-10.0, 10.0)]
-        if self.task == "restabilize":
-            extra = [(0.0, pb), (0.0, 1.0), (0.0, 1e4)]
-        elif self.task == "tilt":
-            extra = [(0.0, _HALF_PI), (0.0, pb), (0.0, 1.0)]
-        else:
-            extra = [(0.0, 2.0), (0.0, 2.0), (-20.0, 20.0)]
+        extra = self.spec.extra_obs_bounds(pb)
         for i, (lo, hi) in enumerate(common + extra):
             b[0, i] = lo
             b[1, i] = hi

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .base import RodSleeveEnv, argument_table
+from .tasks import TASKS
 
 __all__ = ["RestabilizeEnv"]
 
@@ -128,3 +129,4 @@ class RestabilizeEnv(RodSleeveEnv):
                                                       argument_table("restabilize").lstrip())
 
     task = "restabilize"
+    spec = TASKS["restabilize"]

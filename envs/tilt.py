@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .base import RodSleeveEnv, argument_table
+from .tasks import TASKS
 from .restabilize import _COMMON_OBS
 
 __all__ = ["TiltEnv"]
@@ -68,3 +69,4 @@ class TiltEnv(RodSleeveEnv):
                                                       argument_table("tilt").lstrip())
 
     task = "tilt"
+    spec = TASKS["tilt"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .base import RodSleeveEnv, argument_table
+from .tasks import TASKS
 from .restabilize import _COMMON_OBS
 
 __all__ = ["TrackEnv"]
@@ -61,3 +62,4 @@ class TrackEnv(RodSleeveEnv):
                                                       argument_table("track").lstrip())
 
     task = "track"
+    spec = TASKS["track"]
