@@ -7,7 +7,10 @@
   reset at once with a randomized tilt (the per-row draw in Python plus the batched kernel);
 - the rod-steps per second of a 1024-rod vector env under zero action (episodes that run to
   the time limit) and under uniform random actions (episodes that end and autoreset), and
-  their ratio (the issue asks >= 0.3).
+  their ratio (the issue asks >= 0.3);
+- the compiled step's cost of ``model="auto"`` against ``model="quasistatic"`` on the
+  oracle-informed scripted schedule of each task (slow: the adaptive model stays
+  quasistatic), and their ratio (the issue asks <= 2).
 
 Figures depend on the machine and its load: compare the ratios within one run.
 """
@@ -19,7 +22,7 @@ import time
 
 import numpy as np
 
-__all__ = ["measure_resets", "measure_throughput", "main"]
+__all__ = ["measure_resets", "measure_throughput", "measure_slow_schedule", "main"]
 
 TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
 
@@ -78,7 +81,51 @@ def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, 
     return rates[0], rates[1]
 
 
+def measure_slow_schedule(env_id, repeats=5):
+    """``(quasistatic_us, auto_us)``: microseconds per compiled step on the scripted schedule
+    (the actions of the oracle-informed policy on the quasistatic model, replayed)."""
+    import gymnasium
+
+    import envs  # noqa: F401
+    from envs import _kernels as kernels
+    from envs.policies import scripted_policy
+
+    env = gymnasium.make(env_id, model="quasistatic").unwrapped
+    pol = scripted_policy(env)
+    obs, _ = env.reset(seed=0)
+    actions = []
+    while len(actions) < envs.MAX_EPISODE_STEPS[env_id]:
+        a = np.zeros(2)
+        act = pol(obs)
+        a[:act.size] = act
+        actions.append(a)
+        obs, _, te, _, _ = env.step(act)
+        if te:
+            break
+    out = []
+    for model in ("quasistatic", "auto"):
+        e = gymnasium.make(env_id, model=model).unwrapped
+        c = e.config
+        best = math.inf
+        for _ in range(repeats):
+            e.reset(seed=0)
+            t0 = time.perf_counter()
+            for a in actions:
+                if model == "auto":
+                    kernels.step_auto(a, e._cfg, e._est, e._tab, e._bounds, *e._margs,
+                                      c.projection, e._work, e._obs, e._info)
+                else:
+                    kernels.step_qs(a, e._cfg, e._est, e._tab, e._bounds, e._obs, e._info)
+            best = min(best, (time.perf_counter() - t0) / len(actions) * 1e6)
+        out.append(best)
+    return out[0], out[1]
+
+
 def main(models=("quasistatic", "auto", "modal")):
+    print("slow schedule (scripted), compiled step [us]: quasistatic, auto, ratio")
+    for env_id in TASKS:
+        qs_us, auto_us = measure_slow_schedule(env_id)
+        print(f"{env_id}: {qs_us:.2f}, {auto_us:.2f}, {auto_us / qs_us:.2f}", flush=True)
     print("env, model: reset single [us/rod], vector autoreset [us/rod]; 1024 rods: "
           "zero-action, random-action rod-steps/s, ratio")
     for env_id in TASKS:
