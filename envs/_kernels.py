@@ -261,6 +261,157 @@ def reference_deflection(t, amp, period):
     return 0.5 * amp * (1.0 - math.cos(w * t)), 0.5 * amp * w * math.sin(w * t)
 
 
+# ============================================================================ the tasks
+# Each task's compiled logic in its own small functions; the step calls them through the
+# dispatch functions below (one branch on the task per layer). Python settings: envs/tasks.py.
+
+# ---- Restabilize (and the parts Tilt shares)
+@numba.njit(cache=True)
+def _restabilize_reset(consts, a0):
+    """``p_max`` between the goal and full insertion at the target tilt; True if no goal."""
+    pg = consts[C_P_GOAL]
+    pfull = 1.0 / math.cos(consts[C_ALPHA_TARGET])
+    consts[C_P_MAX] = pg + consts[C_LOAD_MARGIN] * (pfull - pg)
+    return not (pg > 0.0 and pg < pfull)
+
+
+@numba.njit(cache=True)
+def _load_rate_only(action, consts):
+    """``(rate_p, rate_a, |a|^2)``: the action sets the load rate (Restabilize, Track)."""
+    u0 = min(max(action[0], -1.0), 1.0)
+    return u0 * consts[C_RATE_P], 0.0, u0 * u0
+
+
+@numba.njit(cache=True)
+def _restabilize_observation(consts, t, hold):
+    """``p_goal``, hold progress, time."""
+    return consts[C_P_GOAL], min(hold, 1.0), t
+
+
+@numba.njit(cache=True)
+def _loading_terms(consts, episode, p0, p1, step_frac):
+    """``(time, progress)`` reward terms (Restabilize, Tilt)."""
+    pg = consts[C_P_GOAL]
+    r_time = -consts[C_W_TIME] * _accrue(episode, E_ACC_TIME, step_frac)
+    r_progress = consts[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
+    return r_time, r_progress
+
+
+# ---- Tilt
+@numba.njit(cache=True)
+def _tilt_reset(consts, a0):
+    bad = _restabilize_reset(consts, a0)
+    if consts[C_CONTROL_LOAD] == 0.0:
+        consts[C_LOAD_RATE_FIXED] = consts[C_P_GOAL] / consts[C_LOAD_RAMP_TIME]
+    return bad
+
+
+@numba.njit(cache=True)
+def _tilt_rates(action, consts):
+    """``(rate_p, rate_a, |a|^2)``: load and tilt rates (or the tilt rate and a fixed ramp)."""
+    u0 = min(max(action[0], -1.0), 1.0)
+    a2 = u0 * u0
+    if consts[C_CONTROL_LOAD] > 0.0:
+        u1 = min(max(action[1], -1.0), 1.0)
+        a2 += u1 * u1
+        return u0 * consts[C_RATE_P], u1 * consts[C_RATE_A], a2
+    return consts[C_LOAD_RATE_FIXED], u0 * consts[C_RATE_A], a2
+
+
+@numba.njit(cache=True)
+def _tilt_observation(consts, t, hold):
+    """Target tilt, ``p_goal`` there, hold progress."""
+    return consts[C_ALPHA_TARGET], consts[C_P_GOAL], min(hold, 1.0)
+
+
+@numba.njit(cache=True)
+def _tilt_term(consts, a0, a1):
+    """The potential-based tilt term toward the target tilt."""
+    span = max(consts[C_ALPHA_HI] - consts[C_ALPHA_LO], 1e-12)
+    at = consts[C_ALPHA_TARGET]
+    return -consts[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
+
+
+# ---- Track
+@numba.njit(cache=True)
+def _track_reset(consts, a0):
+    """The reference amplitude from its fraction of ``u2_max``; ``p_max``; True if none."""
+    pg = consts[C_P_GOAL]
+    u2m = consts[C_U2_TRACK_MAX]
+    consts[C_REF_AMP] = consts[C_REF_AMP_FRACTION] * u2m
+    consts[C_P_MAX] = min(pg * (1.0 + consts[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
+    return not (u2m > 0.0 and pg > 0.0)
+
+
+@numba.njit(cache=True)
+def _track_observation(consts, t, hold):
+    """``u_ref(t)``, ``u_ref(t + dt)``, ``du_ref/dt``."""
+    ur, urd = reference_deflection(t, consts[C_REF_AMP], consts[C_REF_PERIOD])
+    un, und = reference_deflection(t + consts[C_DT], consts[C_REF_AMP], consts[C_REF_PERIOD])
+    return ur, un, urd
+
+
+@numba.njit(cache=True)
+def _track_terms(consts, episode, u2, t1, step_frac):
+    """``(tracking, u_ref)``: the tracking term and the reference at the step's end."""
+    u_ref, urd = reference_deflection(t1, consts[C_REF_AMP], consts[C_REF_PERIOD])
+    err = abs(u2 - u_ref) / consts[C_REF_AMP]
+    episode[E_ERR_SUM] += err
+    r_tracking = -consts[C_W_TRACKING] * _accrue(episode, E_ACC_TRACKING,
+                                                 min(err, 1.0) * step_frac)
+    return r_tracking, u_ref
+
+
+# ---- dispatch
+@numba.njit(cache=True)
+def _task_reset(task, consts, a0):
+    if task == TASK_TRACK:
+        return _track_reset(consts, a0)
+    if task == TASK_TILT:
+        return _tilt_reset(consts, a0)
+    return _restabilize_reset(consts, a0)
+
+
+@numba.njit(cache=True)
+def _task_rates(task, action, consts):
+    if task == TASK_TILT:
+        return _tilt_rates(action, consts)
+    return _load_rate_only(action, consts)
+
+
+@numba.njit(cache=True)
+def _task_observation(task, consts, t, hold):
+    if task == TASK_TRACK:
+        return _track_observation(consts, t, hold)
+    if task == TASK_TILT:
+        return _tilt_observation(consts, t, hold)
+    return _restabilize_observation(consts, t, hold)
+
+
+@numba.njit(cache=True)
+def _task_has_success(task):
+    return task != TASK_TRACK
+
+
+@numba.njit(cache=True)
+def _task_at_target(task, consts, a1):
+    """The task's own success condition beyond the straight, settled rod at ``p_goal``."""
+    if task == TASK_TILT:
+        return abs(a1 - consts[C_ALPHA_TARGET]) <= consts[C_TILT_TOL]
+    return True
+
+
+@numba.njit(cache=True)
+def _task_terms(task, consts, episode, p0, p1, a0, a1, u2, t1, step_frac):
+    """``(time, progress, tilt, tracking, u_ref)`` reward terms of the task."""
+    if task == TASK_TRACK:
+        r_tracking, u_ref = _track_terms(consts, episode, u2, t1, step_frac)
+        return 0.0, 0.0, 0.0, r_tracking, u_ref
+    r_time, r_progress = _loading_terms(consts, episode, p0, p1, step_frac)
+    r_tilt = _tilt_term(consts, a0, a1) if task == TASK_TILT else 0.0
+    return r_time, r_progress, r_tilt, 0.0, 0.0
+
+
 # ============================================================================ reset
 @numba.njit(cache=True)
 def reset_scene(consts, episode, tab, bounds, obs, info):
@@ -276,18 +427,7 @@ def reset_scene(consts, episode, tab, bounds, obs, info):
         episode[i] = 0.0
     a0 = consts[C_ALPHA_START]
     task = int(consts[C_TASK])
-    pg = consts[C_P_GOAL]
-    if task == TASK_TRACK:
-        u2m = consts[C_U2_TRACK_MAX]
-        consts[C_REF_AMP] = consts[C_REF_AMP_FRACTION] * u2m
-        consts[C_P_MAX] = min(pg * (1.0 + consts[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
-        bad = not (u2m > 0.0 and pg > 0.0)
-    else:
-        pfull = 1.0 / math.cos(consts[C_ALPHA_TARGET])
-        consts[C_P_MAX] = pg + consts[C_LOAD_MARGIN] * (pfull - pg)
-        bad = not (pg > 0.0 and pg < pfull)
-        if task == TASK_TILT and consts[C_CONTROL_LOAD] == 0.0:
-            consts[C_LOAD_RATE_FIXED] = pg / consts[C_LOAD_RAMP_TIME]
+    bad = _task_reset(task, consts, a0)
     episode[E_ALPHA] = a0
     episode[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
     q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
@@ -389,21 +529,7 @@ def _controls(action, consts, episode):
     """Map the normalized action to the new controls; returns ``(p0, p1, a0, a1, a2sum)``."""
     task = int(consts[C_TASK])
     dt = consts[C_DT]
-    u0 = min(max(action[0], -1.0), 1.0)
-    rate_p = 0.0
-    rate_a = 0.0
-    a2 = u0 * u0
-    if task == TASK_TILT:
-        if consts[C_CONTROL_LOAD] > 0.0:
-            u1 = min(max(action[1], -1.0), 1.0)
-            rate_p = u0 * consts[C_RATE_P]
-            rate_a = u1 * consts[C_RATE_A]
-            a2 += u1 * u1
-        else:
-            rate_p = consts[C_LOAD_RATE_FIXED]
-            rate_a = u0 * consts[C_RATE_A]
-    else:
-        rate_p = u0 * consts[C_RATE_P]
+    rate_p, rate_a, a2 = _task_rates(task, action, consts)
     p0 = episode[E_P]
     a0 = episode[E_ALPHA]
     p1 = min(max(p0 + rate_p * dt, 0.0), consts[C_P_MAX])
@@ -429,20 +555,7 @@ def _observe(consts, episode, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l
         obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]) / bounds[2, i])
     t = episode[E_T]
     hold = episode[E_HOLD] / consts[C_HOLD_TIME] if consts[C_HOLD_TIME] > 0.0 else 0.0
-    if task == TASK_RESTABILIZE:
-        g0 = consts[C_P_GOAL]
-        g1 = min(hold, 1.0)
-        g2 = t
-    elif task == TASK_TILT:
-        g0 = consts[C_ALPHA_TARGET]
-        g1 = consts[C_P_GOAL]
-        g2 = min(hold, 1.0)
-    else:
-        ur, urd = reference_deflection(t, consts[C_REF_AMP], consts[C_REF_PERIOD])
-        un, und = reference_deflection(t + consts[C_DT], consts[C_REF_AMP], consts[C_REF_PERIOD])
-        g0 = ur
-        g1 = un
-        g2 = urd
+    g0, g1, g2 = _task_observation(task, consts, t, hold)
     obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]) / bounds[2, 13])
     obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]) / bounds[2, 14])
     obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]) / bounds[2, 15])
@@ -505,11 +618,9 @@ def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, ou
     episode[E_U2_ABS_MAX] = max(episode[E_U2_ABS_MAX], abs(u2))
     omega2 = table_lookup(tab, 0, consts, a1, p1)
     # ---- success test (Restabilize, Tilt)
-    if outcome == OUTCOME_RUNNING and task != TASK_TRACK:
+    if outcome == OUTCOME_RUNNING and _task_has_success(task):
         ok = (p1 >= consts[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= consts[C_STRAIGHT_TOL]
-              and settled)
-        if task == TASK_TILT:
-            ok = ok and abs(a1 - consts[C_ALPHA_TARGET]) <= consts[C_TILT_TOL]
+              and settled and _task_at_target(task, consts, a1))
         if ok:
             episode[E_HOLD] += dt
         else:
@@ -520,24 +631,8 @@ def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, ou
     # ---- reward terms (module docstring: each accumulated penalty is capped at its weight)
     pg = consts[C_P_GOAL]
     step_frac = dt / consts[C_REWARD_HORIZON]
-    r_time = 0.0
-    r_progress = 0.0
-    r_tilt = 0.0
-    r_tracking = 0.0
-    u_ref = 0.0
-    if task != TASK_TRACK:
-        r_time = -consts[C_W_TIME] * _accrue(episode, E_ACC_TIME, step_frac)
-        r_progress = consts[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
-        if task == TASK_TILT:
-            span = max(consts[C_ALPHA_HI] - consts[C_ALPHA_LO], 1e-12)
-            at = consts[C_ALPHA_TARGET]
-            r_tilt = -consts[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
-    else:
-        u_ref, urd = reference_deflection(t1, consts[C_REF_AMP], consts[C_REF_PERIOD])
-        err = abs(u2 - u_ref) / consts[C_REF_AMP]
-        episode[E_ERR_SUM] += err
-        r_tracking = -consts[C_W_TRACKING] * _accrue(episode, E_ACC_TRACKING,
-                                                   min(err, 1.0) * step_frac)
+    r_time, r_progress, r_tilt, r_tracking, u_ref = _task_terms(
+        task, consts, episode, p0, p1, a0, a1, u2, t1, step_frac)
     r_dev = -consts[C_W_DEVIATION] * _accrue(
         episode, E_ACC_DEVIATION, min(deviation / consts[C_DEVIATION_SCALE], 1.0) * step_frac)
     r_action = -consts[C_W_ACTION] * _accrue(episode, E_ACC_ACTION,
