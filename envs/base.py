@@ -62,16 +62,16 @@ _HALF_PI = 0.5 * math.pi
 
 
 def _pair(name, value, low, high, unit=""):
-    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]."""
+    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]; strings are refused."""
     if np.ndim(value) == 0:
-        v = check_real(name, value, low, high, unit=unit)
+        v = _real(name, value, low, high, unit=unit)
         return v, v
     vals = list(value)
     if len(vals) != 2:
         raise ValueError(f"{name} = {value!r} is not allowed; allowed: a number or a pair "
                          f"(low, high) in [{low:g}, {high:g}] {unit}".rstrip())
-    lo = check_real(f"{name}[0]", vals[0], low, high, unit=unit)
-    hi = check_real(f"{name}[1]", vals[1], lo, high, unit=unit)
+    lo = _real(f"{name}[0]", vals[0], low, high, unit=unit)
+    hi = _real(f"{name}[1]", vals[1], lo, high, unit=unit)
     return lo, hi
 
 
