@@ -739,11 +739,7 @@ class RodSleeveEnv(_import_gym().Env):
         """The step count at which ``info["outcome"]`` reads ``"truncated"``: the registered
         ``max_episode_steps`` of the task (the env cannot see a ``TimeLimit`` wrapper; set
         ``env.unwrapped.time_limit`` when overriding ``max_episode_steps`` in ``make``)."""
-        if self._time_limit is not None:
-            return self._time_limit
-        from . import MAX_EPISODE_STEPS
-
-        return MAX_EPISODE_STEPS.get(f"RodSleeve/{self.task.capitalize()}-v0", math.inf)
+        return self._time_limit
 
     @time_limit.setter
     def time_limit(self, steps):
@@ -768,7 +764,10 @@ class RodSleeveEnv(_import_gym().Env):
             self._work = np.zeros(cfg.work_size)
         self._outcome = kernels.OUTCOME_INVALID  # until reset
         self._steps = 0
-        self._time_limit = None
+        from . import MAX_EPISODE_STEPS
+
+        self._time_limit = MAX_EPISODE_STEPS.get(f"RodSleeve/{self.task.capitalize()}-v0",
+                                                 math.inf)
         self._no_draws = np.zeros(1)
         self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
@@ -844,7 +843,7 @@ class RodSleeveEnv(_import_gym().Env):
         if self._noisy:
             self._add_noise(self._obs)
         info = _make_info(self._info, out)
-        if out == kernels.OUTCOME_RUNNING and self._steps >= self.time_limit:
+        if out == kernels.OUTCOME_RUNNING and self._steps >= self._time_limit:
             info["outcome"] = kernels.OUTCOME_NAMES[kernels.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
