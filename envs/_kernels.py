@@ -1,32 +1,40 @@
 r"""Compiled env step of every task and fidelity: controls, physics, oracle, reward, observation.
 
 One numba function advances one env by one control step (:func:`step_qs` for the quasistatic
-fidelity, :func:`step_dyn` for the Ritz model of :mod:`dynamics.integrators`); the batched
-versions (:func:`step_qs_batch`, :func:`step_dyn_batch`) run the same function over the rows
-of the batch with ``numba.prange``, so the single env and the vector env share every line of
-physics, reward and termination. No Gymnasium here; the Python layer is :mod:`envs.base`.
+fidelity, :func:`step_dyn` for the Ritz model of :mod:`dynamics.integrators`, :func:`step_auto`
+for the adaptive model that switches between them); the batched versions
+(:func:`step_qs_batch`, :func:`step_dyn_batch`, :func:`step_auto_batch` and their one-thread
+``*_rows`` twins, each row loop written once and compiled twice) run the same function over
+the rows of the batch, so the single env and the vector env share every line of physics,
+reward and termination. No Gymnasium here; the Python layer is :mod:`envs.base`.
 
 Packed arrays (float64 unless said)
 -----------------------------------
-``cfg`` (NC,): the env's constants and the episode's scene, layout ``C_*`` (written by the
+``consts`` (NC,): the env's constants and the episode's scene, layout ``C_*`` (written by the
 Python layer at construction and reset; the episode part by :func:`reset_scene`).
-``est`` (NE,): the episode state, layout ``E_*``: time, controls, timers, the quasi-static
+``episode`` (NE,): the episode state, layout ``E_*``: time, controls, timers, the quasi-static
 state (8 entries from ``E_QS``, :mod:`dynamics.quasistatic`) and the model state (from
 ``E_DYN``, :mod:`dynamics.model`).
 ``tab`` (2, nA, nP): the oracle's tables on a uniform grid of tilt and load (grid in
-``cfg[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
+``consts[C_TAB_*]``): ``tab[0]`` the lowest ``omega_1^2 / Omega^2`` of the first stable
 equilibrium, ``tab[1]`` the tip rotation of the first unstable equilibrium (the saddle that
 bounds its basin; ``inf`` where there is none).
-``bounds`` (2, NO): observation bounds; ``obs`` (NO,) float32; ``info`` (NI,): reward terms
-and diagnostics, layout ``I_*``.
+``bounds`` (3, NO): the raw observation bounds (rows 0, 1) and the scales (row 2, powers of
+two): ``obs[i] = clip(value_i, bounds[0, i], bounds[1, i]) / bounds[2, i]`` as float32;
+``obs`` (NO,) float32; ``info`` (NI,): reward terms and diagnostics, layout ``I_*``.
 
-Outcomes (return value; ``OUTCOME_*``): 0 running, 1 success, and the failures 2 ejected,
-3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input.
+Outcomes (return value): :class:`Outcome` (0 running, 1 success, the failures 2 ejected,
+3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input; 8 truncated,
+reported by the Python layer). The Python layer keeps its historical attribute names for
+these arrays (``_cfg``, ``_est`` of the envs).
 """
 
+# ruff: noqa: F821  (the C_*/E_*/I_* index constants are generated from the layouts)
 from __future__ import annotations
 
 import math
+import types
+from enum import IntEnum
 
 import numba
 import numpy as np
@@ -34,177 +42,118 @@ import numpy as np
 from dynamics import _closed_form as cf
 from dynamics import quasistatic as qs
 from dynamics.integrators import step_rod
-from dynamics.model import RodModel, energies, tip_position
+from dynamics.model import RodModel, _static_newton, energies, tip_position
 
 TASK_RESTABILIZE = 0
 TASK_TILT = 1
 TASK_TRACK = 2
 
-# ---- cfg layout (the env's constants and the episode's scene)
-_names_cfg = [
+
+class Outcome(IntEnum):
+    """How a step left the episode (the kernels return these codes; ``info["outcome"]`` is
+    the lower-case name). ``TRUNCATED`` is never returned by a kernel: the Python layer
+    reports it when the time limit ends a running episode."""
+
+    RUNNING = 0
+    SUCCESS = 1
+    EJECTED = 2
+    JUMPED = 3
+    FULLY_INSERTED = 4
+    DIVERGED = 5
+    QUASISTATIC_INVALID = 6
+    INVALID_INPUT = 7
+    TRUNCATED = 8
+
+
+#: ``Outcome`` names by code (``info["outcome"]``).
+OUTCOME_NAMES = tuple(o.name.lower() for o in Outcome)
+# plain ints for the compiled code (numba reads module globals as compile-time constants)
+OUTCOME_RUNNING = int(Outcome.RUNNING)
+OUTCOME_SUCCESS = int(Outcome.SUCCESS)
+OUTCOME_EJECTED = int(Outcome.EJECTED)
+OUTCOME_JUMPED = int(Outcome.JUMPED)
+OUTCOME_FULLY_INSERTED = int(Outcome.FULLY_INSERTED)
+OUTCOME_DIVERGED = int(Outcome.DIVERGED)
+OUTCOME_QS_INVALID = int(Outcome.QUASISTATIC_INVALID)
+OUTCOME_INVALID = int(Outcome.INVALID_INPUT)
+OUTCOME_TRUNCATED = int(Outcome.TRUNCATED)
+
+# ---- packed layouts, each declared once: an ordered list of names from which the index
+# constants ``C_<name>``, ``E_<name>``, ``I_<name>`` are generated below (tested: the
+# constants numba compiles are these positions).
+#: ``consts``: the env's constants and the episode's scene.
+CFG_FIELDS = (
     'TASK', 'DYNAMIC', 'DT', 'K', 'LHAT', 'DAMP', 'QSP0', 'QSP1', 'QSP2', 'DYP0', 'DYP1', 'DYP2',
     'P_MAX', 'RATE_P', 'ALPHA_LO', 'ALPHA_HI', 'RATE_A', 'ALPHA_START', 'ALPHA_TARGET', 'P_GOAL',
     'STRAIGHT_TOL', 'SETTLE_TOL', 'HOLD_TIME', 'VALIDITY_TOL', 'TILT_TOL', 'JUMP_DWELL',
     'CONTROL_LOAD', 'LOAD_RATE_FIXED', 'LOAD_RAMP_TIME', 'LOAD_MARGIN', 'REF_AMP', 'REF_PERIOD',
     'REF_AMP_FRACTION', 'U2_TRACK_MAX', 'THETA_TRACK_MAX', 'W_TIME', 'W_PROGRESS', 'W_DEVIATION',
     'W_ACTION', 'W_TILT', 'W_TRACKING', 'W_SUCCESS', 'W_FAILURE', 'TAB_A0', 'TAB_DA', 'TAB_NA',
-    'TAB_P0', 'TAB_DP', 'TAB_NP'
-]
-C_TASK = 0
-C_DYNAMIC = 1
-C_DT = 2
-C_K = 3
-C_LHAT = 4
-C_DAMP = 5
-C_QSP0 = 6
-C_QSP1 = 7
-C_QSP2 = 8
-C_DYP0 = 9
-C_DYP1 = 10
-C_DYP2 = 11
-C_P_MAX = 12
-C_RATE_P = 13
-C_ALPHA_LO = 14
-C_ALPHA_HI = 15
-C_RATE_A = 16
-C_ALPHA_START = 17
-C_ALPHA_TARGET = 18
-C_P_GOAL = 19
-C_STRAIGHT_TOL = 20
-C_SETTLE_TOL = 21
-C_HOLD_TIME = 22
-C_VALIDITY_TOL = 23
-C_TILT_TOL = 24
-C_JUMP_DWELL = 25
-C_CONTROL_LOAD = 26
-C_LOAD_RATE_FIXED = 27
-C_LOAD_RAMP_TIME = 28
-C_LOAD_MARGIN = 29
-C_REF_AMP = 30
-C_REF_PERIOD = 31
-C_REF_AMP_FRACTION = 32
-C_U2_TRACK_MAX = 33
-C_THETA_TRACK_MAX = 34
-C_W_TIME = 35
-C_W_PROGRESS = 36
-C_W_DEVIATION = 37
-C_W_ACTION = 38
-C_W_TILT = 39
-C_W_TRACKING = 40
-C_W_SUCCESS = 41
-C_W_FAILURE = 42
-C_TAB_A0 = 43
-C_TAB_DA = 44
-C_TAB_NA = 45
-C_TAB_P0 = 46
-C_TAB_DP = 47
-C_TAB_NP = 48
-NC = len(_names_cfg)
-
-# ---- est layout (the episode state)
-_names_est = [
+    'TAB_P0', 'TAB_DP', 'TAB_NP', 'REWARD_HORIZON', 'DEVIATION_SCALE', 'N_ACTIONS',
+    'ALPHA_DRAW_LO', 'ALPHA_DRAW_HI', 'PERIOD_DRAW_LO', 'PERIOD_DRAW_HI', 'AMP_DRAW_LO',
+    'AMP_DRAW_HI', 'SCENE_A0', 'SCENE_DA', 'SCENE_N', 'FIXED_TILT', 'SETTLE_HOLD',
+)
+#: ``episode``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
+#: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
+EST_FIELDS = (
     'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
-    'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3'
-]
-E_T = 0
-E_P = 1
-E_ALPHA = 2
-E_PRATE = 3
-E_ARATE = 4
-E_HOLD = 5
-E_DWELL = 6
-E_STEPS = 7
-E_OUTCOME = 8
-E_ERR_SUM = 9
-E_U2_ABS_MAX = 10
-E_SUCCESS_TIME = 11
-E_DELTA = 12
-E_SCR0 = 13
-E_SCR1 = 14
-E_SCR2 = 15
-E_SCR3 = 16
-E_QS = len(_names_est)
-E_DYN = E_QS + qs.QS_STATE_SIZE
-
-# ---- info layout (reward terms and diagnostics)
-_names_info = [
+    'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3',
+    'ACC_TIME', 'ACC_DEVIATION', 'ACC_ACTION', 'ACC_TRACKING', 'MODE', 'SETTLED_TIME',
+    'SWITCHES', 'QS_DELTA', *(f'QS_SAVE{i}' for i in range(qs.QS_STATE_SIZE)),
+)
+#: ``info``: reward terms and diagnostics.
+INFO_FIELDS = (
     'REWARD', 'R_TIME', 'R_PROGRESS', 'R_DEVIATION', 'R_ACTION', 'R_TILT', 'R_TRACKING',
     'R_SUCCESS', 'R_FAILURE', 'T', 'P', 'ALPHA', 'L_IN', 'U1', 'U2', 'THETA_TIP', 'L_EQ', 'U2_EQ',
     'OMEGA2', 'DEVIATION', 'HOLD', 'SADDLE', 'U_REF', 'TRACK_ERR', 'MODEL_STATUS', 'SUCCESS_TIME',
-    'P_GOAL', 'U2_ABS_MAX', 'KINETIC'
-]
-I_REWARD = 0
-I_R_TIME = 1
-I_R_PROGRESS = 2
-I_R_DEVIATION = 3
-I_R_ACTION = 4
-I_R_TILT = 5
-I_R_TRACKING = 6
-I_R_SUCCESS = 7
-I_R_FAILURE = 8
-I_T = 9
-I_P = 10
-I_ALPHA = 11
-I_L_IN = 12
-I_U1 = 13
-I_U2 = 14
-I_THETA_TIP = 15
-I_L_EQ = 16
-I_U2_EQ = 17
-I_OMEGA2 = 18
-I_DEVIATION = 19
-I_HOLD = 20
-I_SADDLE = 21
-I_U_REF = 22
-I_TRACK_ERR = 23
-I_MODEL_STATUS = 24
-I_SUCCESS_TIME = 25
-I_P_GOAL = 26
-I_U2_ABS_MAX = 27
-I_KINETIC = 28
-NI = len(_names_info)
-_INFO_RENAME = {"REWARD": "reward", "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
-                "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection"}
+    'P_GOAL', 'U2_ABS_MAX', 'KINETIC', 'DAMPING', 'ALPHA_TARGET', 'REF_PERIOD', 'REF_AMP',
+    'DYNAMIC_ACTIVE', 'SWITCHES',
+)
+
+
+def _generate(prefix, fields):
+    for i, name in enumerate(fields):
+        globals()[prefix + name] = i
+    return len(fields)
+
+
+NC = _generate("C_", CFG_FIELDS)
+E_QS = _generate("E_", EST_FIELDS)
+E_DYN = E_QS + qs.QS_STATE_SIZE
+NI = _generate("I_", INFO_FIELDS)
+_INFO_RENAME = {"SWITCHES": "model_switches", "REWARD": "reward",
+                "TRACK_ERR": "tracking_error", "OMEGA2": "omega2_1",
+                "SUCCESS_TIME": "restabilize_time", "U2_ABS_MAX": "max_deflection",
+                "REF_AMP": "reference_amplitude", "REF_PERIOD": "reference_period"}
 #: ``info`` keys in layout order (``reward_<term>`` for the reward terms).
 INFO_KEYS = tuple("reward_" + n[2:].lower() if n.startswith("R_") else
-                  _INFO_RENAME.get(n, n.lower()) for n in _names_info)
+                  _INFO_RENAME.get(n, n.lower()) for n in INFO_FIELDS)
 REWARD_TERMS = ("time", "progress", "deviation", "action", "tilt", "tracking", "success",
                 "failure")
 
 NO = 16  # observation length (meanings in the env docstrings)
-
-OUTCOME_RUNNING = 0
-OUTCOME_SUCCESS = 1
-OUTCOME_EJECTED = 2
-OUTCOME_JUMPED = 3
-OUTCOME_FULLY_INSERTED = 4
-OUTCOME_DIVERGED = 5
-OUTCOME_QS_INVALID = 6
-OUTCOME_INVALID = 7
-OUTCOME_NAMES = ("running", "success", "ejected", "jumped", "fully_inserted", "diverged",
-                 "quasistatic_invalid", "invalid_input")
 
 TWO_PI = 2.0 * math.pi
 
 
 # ============================================================================ oracle helpers
 @numba.njit(cache=True)
-def table_lookup(tab, which, cfg, alpha, p):
+def table_lookup(tab, which, consts, alpha, p):
     """Bilinear interpolation of ``tab[which]`` at ``(alpha, p)`` (clamped to the grid).
 
     Where a corner is not finite (``tab[1]``: no saddle), the result is ``inf``.
     """
-    na = int(cfg[C_TAB_NA])
-    npnt = int(cfg[C_TAB_NP])
+    na = int(consts[C_TAB_NA])
+    npnt = int(consts[C_TAB_NP])
     if na > 1:
-        x = (alpha - cfg[C_TAB_A0]) / cfg[C_TAB_DA]
+        x = (alpha - consts[C_TAB_A0]) / consts[C_TAB_DA]
         x = min(max(x, 0.0), na - 1.0)
         i = min(int(x), na - 2)
         fx = x - i
     else:
         i = 0
         fx = 0.0
-    y = (p - cfg[C_TAB_P0]) / cfg[C_TAB_DP]
+    y = (p - consts[C_TAB_P0]) / consts[C_TAB_DP]
     y = min(max(y, 0.0), npnt - 1.0)
     j = min(int(y), npnt - 2)
     fy = y - j
@@ -312,75 +261,279 @@ def reference_deflection(t, amp, period):
     return 0.5 * amp * (1.0 - math.cos(w * t)), 0.5 * amp * w * math.sin(w * t)
 
 
+# ============================================================================ the tasks
+# Each task's compiled logic in its own small functions; the step calls them through the
+# dispatch functions below (one branch on the task per layer). Python settings: envs/tasks.py.
+
+# ---- Restabilize (and the parts Tilt shares)
+@numba.njit(cache=True)
+def _restabilize_reset(consts, a0):
+    """``p_max`` between the goal and full insertion at the target tilt; True if no goal."""
+    pg = consts[C_P_GOAL]
+    pfull = 1.0 / math.cos(consts[C_ALPHA_TARGET])
+    consts[C_P_MAX] = pg + consts[C_LOAD_MARGIN] * (pfull - pg)
+    return not (pg > 0.0 and pg < pfull)
+
+
+@numba.njit(cache=True)
+def _load_rate_only(action, consts):
+    """``(rate_p, rate_a, |a|^2)``: the action sets the load rate (Restabilize, Track)."""
+    u0 = min(max(action[0], -1.0), 1.0)
+    return u0 * consts[C_RATE_P], 0.0, u0 * u0
+
+
+@numba.njit(cache=True)
+def _restabilize_observation(consts, t, hold):
+    """``p_goal``, hold progress, time."""
+    return consts[C_P_GOAL], min(hold, 1.0), t
+
+
+@numba.njit(cache=True)
+def _loading_terms(consts, episode, p0, p1, step_frac):
+    """``(time, progress)`` reward terms (Restabilize, Tilt)."""
+    pg = consts[C_P_GOAL]
+    r_time = -consts[C_W_TIME] * _accrue(episode, E_ACC_TIME, step_frac)
+    r_progress = consts[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
+    return r_time, r_progress
+
+
+# ---- Tilt
+@numba.njit(cache=True)
+def _tilt_reset(consts, a0):
+    bad = _restabilize_reset(consts, a0)
+    if consts[C_CONTROL_LOAD] == 0.0:
+        consts[C_LOAD_RATE_FIXED] = consts[C_P_GOAL] / consts[C_LOAD_RAMP_TIME]
+    return bad
+
+
+@numba.njit(cache=True)
+def _tilt_rates(action, consts):
+    """``(rate_p, rate_a, |a|^2)``: load and tilt rates (or the tilt rate and a fixed ramp)."""
+    u0 = min(max(action[0], -1.0), 1.0)
+    a2 = u0 * u0
+    if consts[C_CONTROL_LOAD] > 0.0:
+        u1 = min(max(action[1], -1.0), 1.0)
+        a2 += u1 * u1
+        return u0 * consts[C_RATE_P], u1 * consts[C_RATE_A], a2
+    return consts[C_LOAD_RATE_FIXED], u0 * consts[C_RATE_A], a2
+
+
+@numba.njit(cache=True)
+def _tilt_observation(consts, t, hold):
+    """Target tilt, ``p_goal`` there, hold progress."""
+    return consts[C_ALPHA_TARGET], consts[C_P_GOAL], min(hold, 1.0)
+
+
+@numba.njit(cache=True)
+def _tilt_term(consts, a0, a1):
+    """The potential-based tilt term toward the target tilt."""
+    span = max(consts[C_ALPHA_HI] - consts[C_ALPHA_LO], 1e-12)
+    at = consts[C_ALPHA_TARGET]
+    return -consts[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
+
+
+# ---- Track
+@numba.njit(cache=True)
+def _track_reset(consts, a0):
+    """The reference amplitude from its fraction of ``u2_max``; ``p_max``; True if none."""
+    pg = consts[C_P_GOAL]
+    u2m = consts[C_U2_TRACK_MAX]
+    consts[C_REF_AMP] = consts[C_REF_AMP_FRACTION] * u2m
+    consts[C_P_MAX] = min(pg * (1.0 + consts[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
+    return not (u2m > 0.0 and pg > 0.0)
+
+
+@numba.njit(cache=True)
+def _track_observation(consts, t, hold):
+    """``u_ref(t)``, ``u_ref(t + dt)``, ``du_ref/dt``."""
+    ur, urd = reference_deflection(t, consts[C_REF_AMP], consts[C_REF_PERIOD])
+    un, und = reference_deflection(t + consts[C_DT], consts[C_REF_AMP], consts[C_REF_PERIOD])
+    return ur, un, urd
+
+
+@numba.njit(cache=True)
+def _track_terms(consts, episode, u2, t1, step_frac):
+    """``(tracking, u_ref)``: the tracking term and the reference at the step's end."""
+    u_ref, urd = reference_deflection(t1, consts[C_REF_AMP], consts[C_REF_PERIOD])
+    err = abs(u2 - u_ref) / consts[C_REF_AMP]
+    episode[E_ERR_SUM] += err
+    r_tracking = -consts[C_W_TRACKING] * _accrue(episode, E_ACC_TRACKING,
+                                                 min(err, 1.0) * step_frac)
+    return r_tracking, u_ref
+
+
+# ---- dispatch
+@numba.njit(cache=True)
+def _task_reset(task, consts, a0):
+    if task == TASK_TRACK:
+        return _track_reset(consts, a0)
+    if task == TASK_TILT:
+        return _tilt_reset(consts, a0)
+    return _restabilize_reset(consts, a0)
+
+
+@numba.njit(cache=True)
+def _task_rates(task, action, consts):
+    if task == TASK_TILT:
+        return _tilt_rates(action, consts)
+    return _load_rate_only(action, consts)
+
+
+@numba.njit(cache=True)
+def _task_observation(task, consts, t, hold):
+    if task == TASK_TRACK:
+        return _track_observation(consts, t, hold)
+    if task == TASK_TILT:
+        return _tilt_observation(consts, t, hold)
+    return _restabilize_observation(consts, t, hold)
+
+
+@numba.njit(cache=True)
+def _task_has_success(task):
+    return task != TASK_TRACK
+
+
+@numba.njit(cache=True)
+def _task_at_target(task, consts, a1):
+    """The task's own success condition beyond the straight, settled rod at ``p_goal``."""
+    if task == TASK_TILT:
+        return abs(a1 - consts[C_ALPHA_TARGET]) <= consts[C_TILT_TOL]
+    return True
+
+
+@numba.njit(cache=True)
+def _task_terms(task, consts, episode, p0, p1, a0, a1, u2, t1, step_frac):
+    """``(time, progress, tilt, tracking, u_ref)`` reward terms of the task."""
+    if task == TASK_TRACK:
+        r_tracking, u_ref = _track_terms(consts, episode, u2, t1, step_frac)
+        return 0.0, 0.0, 0.0, r_tracking, u_ref
+    r_time, r_progress = _loading_terms(consts, episode, p0, p1, step_frac)
+    r_tilt = _tilt_term(consts, a0, a1) if task == TASK_TILT else 0.0
+    return r_time, r_progress, r_tilt, 0.0, 0.0
+
+
 # ============================================================================ reset
 @numba.njit(cache=True)
-def reset_scene(cfg, est, tab, bounds, obs, info):
-    """Start an episode: derived scene quantities (goal load, load range, reference) into
-    ``cfg``, the unloaded straight rod at rest into ``est``, the first observation into
-    ``obs``. ``cfg[C_ALPHA_START]``, ``cfg[C_ALPHA_TARGET]`` and, for Track,
-    ``cfg[C_REF_PERIOD]`` and ``cfg[C_REF_AMP_FRACTION]`` must be set. Returns 0, or 7 if
-    the scene has no goal (not a valid scene)."""
-    k = cfg[C_K]
-    for i in range(est.shape[0]):
-        est[i] = 0.0
-    a0 = cfg[C_ALPHA_START]
-    task = int(cfg[C_TASK])
-    bad = False
-    if task == TASK_TRACK:
-        th_end, u2m = low_branch_extent(a0, k)
-        cfg[C_THETA_TRACK_MAX] = th_end
-        cfg[C_U2_TRACK_MAX] = u2m
-        cfg[C_REF_AMP] = cfg[C_REF_AMP_FRACTION] * u2m
-        pmax_track = cf.branch_loads(th_end, a0, k)[0]
-        cfg[C_P_GOAL] = pmax_track
-        cfg[C_P_MAX] = min(pmax_track * (1.0 + cfg[C_LOAD_MARGIN]), 0.9 / math.cos(a0))
-        bad = not (u2m > 0.0)
-    else:
-        at = cfg[C_ALPHA_TARGET]
-        pg = goal_load(at, k, cfg[C_STRAIGHT_TOL])
-        cfg[C_P_GOAL] = pg
-        pfull = 1.0 / math.cos(at)
-        cfg[C_P_MAX] = pg + cfg[C_LOAD_MARGIN] * (pfull - pg)
-        bad = not math.isfinite(pg)
-        if task == TASK_TILT and cfg[C_CONTROL_LOAD] == 0.0:
-            cfg[C_LOAD_RATE_FIXED] = pg / cfg[C_LOAD_RAMP_TIME]
-    est[E_ALPHA] = a0
-    est[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    qs.qs_set_state(0.0, 0.0, a0, k, q)
+def reset_scene(consts, episode, tab, bounds, obs, info):
+    """Start an episode: derived scene quantities (load range, reference amplitude) into
+    ``consts``, the unloaded straight rod at rest into ``episode``, the first observation into
+    ``obs``. The Python layer has written the scene: ``consts[C_ALPHA_START]``,
+    ``consts[C_ALPHA_TARGET]``, the oracle's goal ``consts[C_P_GOAL]`` (Restabilize, Tilt: the
+    goal load at the target tilt; Track: the top of the rising loading path) and, for Track,
+    ``consts[C_U2_TRACK_MAX]``, ``consts[C_THETA_TRACK_MAX]``, ``consts[C_REF_PERIOD]`` and
+    ``consts[C_REF_AMP_FRACTION]`` (from the per-scene cache of :class:`envs.base.EnvConfig`).
+    Returns 0, or ``OUTCOME_INVALID`` if the scene has no goal (not a valid scene)."""
+    for i in range(episode.shape[0]):
+        episode[i] = 0.0
+    a0 = consts[C_ALPHA_START]
+    task = int(consts[C_TASK])
+    bad = _task_reset(task, consts, a0)
+    episode[E_ALPHA] = a0
+    episode[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    qs.qs_set_state(0.0, 0.0, a0, consts[C_K], q)
     # the model state (if any) stays zero: straight, l_in = 0, at rest
     for i in range(info.shape[0]):
         info[i] = 0.0
-    _observe(cfg, est, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    info[I_P_GOAL] = cfg[C_P_GOAL]
+    _observe(consts, episode, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _scene_info(consts, info)
     return OUTCOME_INVALID if bad else 0
+
+
+@numba.njit(cache=True)
+def _draw(consts, lo_slot, draws, k):
+    """``(value, k')``: ``consts[lo]`` if the range ``consts[lo], consts[lo + 1]`` is one point,
+    else ``lo + (hi - lo) draws[k]`` (``Generator.uniform``'s formula) and the next draw."""
+    lo = consts[lo_slot]
+    hi = consts[lo_slot + 1]
+    if hi == lo:
+        return lo, k
+    return lo + (hi - lo) * draws[k], k + 1
+
+
+@numba.njit(cache=True)
+def reset_drawn(template, scene_tab, draws, consts, episode, tab, bounds, obs, info):
+    """A new episode from the constants ``template`` (NC,) and uniform ``draws`` in [0, 1)
+    (one per randomized range, in the order tilt, reference period, reference amplitude):
+    the scene is drawn, the oracle's goal interpolated in ``scene_tab`` (n, 3) (the cache of
+    :class:`envs.base.EnvConfig`, grid in ``consts[C_SCENE_*]``), and :func:`reset_scene` run.
+    The same numbers as ``EnvConfig.draw_scene`` + ``apply_scene`` (tested)."""
+    for i in range(consts.shape[0]):
+        consts[i] = template[i]
+    alpha, k = _draw(consts, C_ALPHA_DRAW_LO, draws, 0)
+    period, k = _draw(consts, C_PERIOD_DRAW_LO, draws, k)
+    amplitude, k = _draw(consts, C_AMP_DRAW_LO, draws, k)
+    n = int(consts[C_SCENE_N])
+    if n == 1:
+        i = 0
+        f = 0.0
+    else:
+        x = (alpha - consts[C_SCENE_A0]) / consts[C_SCENE_DA]
+        x = min(max(x, 0.0), n - 1.0)
+        i = min(int(x), n - 2)
+        f = x - i
+    if consts[C_FIXED_TILT] != 0.0:
+        consts[C_ALPHA_LO] = alpha
+        consts[C_ALPHA_HI] = alpha
+    if n == 1:
+        consts[C_P_GOAL] = scene_tab[0, 0]
+        consts[C_U2_TRACK_MAX] = scene_tab[0, 1]
+        consts[C_THETA_TRACK_MAX] = scene_tab[0, 2]
+    else:
+        consts[C_P_GOAL] = (1 - f) * scene_tab[i, 0] + f * scene_tab[i + 1, 0]
+        consts[C_U2_TRACK_MAX] = (1 - f) * scene_tab[i, 1] + f * scene_tab[i + 1, 1]
+        consts[C_THETA_TRACK_MAX] = (1 - f) * scene_tab[i, 2] + f * scene_tab[i + 1, 2]
+    consts[C_ALPHA_START] = alpha
+    consts[C_ALPHA_TARGET] = alpha
+    consts[C_REF_PERIOD] = period
+    consts[C_REF_AMP_FRACTION] = amplitude
+    return reset_scene(consts, episode, tab, bounds, obs, info)
+
+
+@numba.njit(cache=True)
+def scene_goal(task, alpha, k, straight_tol):
+    """The oracle's per-scene numbers at tilt ``alpha`` [rad]: ``(p_goal, u2_track_max,
+    theta_track_max)``. Restabilize and Tilt: ``p_goal`` = :func:`goal_load` (``nan`` where
+    the scene has none); Track: ``p_goal`` the load at the end of the rising path
+    (:func:`low_branch_extent`) with its deflection and tip rotation."""
+    if task == TASK_TRACK:
+        th_end, u2m = low_branch_extent(alpha, k)
+        if not (u2m > 0.0):
+            return np.nan, 0.0, 0.0
+        return cf.branch_loads(th_end, alpha, k)[0], u2m, th_end
+    return goal_load(alpha, k, straight_tol), 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def scene_goal_grid(task, alphas, k, straight_tol, out):
+    """:func:`scene_goal` at each tilt of ``alphas`` (n,) into ``out`` (n, 3)."""
+    for i in range(alphas.shape[0]):
+        g, u, th = scene_goal(task, alphas[i], k, straight_tol)
+        out[i, 0] = g
+        out[i, 1] = u
+        out[i, 2] = th
+
+
+@numba.njit(cache=True)
+def _scene_info(consts, info):
+    info[I_P_GOAL] = consts[C_P_GOAL]
+    info[I_DAMPING] = consts[C_DAMP]
+    info[I_ALPHA_TARGET] = consts[C_ALPHA_TARGET]
+    info[I_REF_PERIOD] = consts[C_REF_PERIOD]
+    info[I_REF_AMP] = consts[C_REF_AMP]
 
 
 # ============================================================================ step pieces
 @numba.njit(cache=True)
-def _controls(action, cfg, est):
+def _controls(action, consts, episode):
     """Map the normalized action to the new controls; returns ``(p0, p1, a0, a1, a2sum)``."""
-    task = int(cfg[C_TASK])
-    dt = cfg[C_DT]
-    u0 = min(max(action[0], -1.0), 1.0)
-    rate_p = 0.0
-    rate_a = 0.0
-    a2 = u0 * u0
-    if task == TASK_TILT:
-        if cfg[C_CONTROL_LOAD] > 0.0:
-            u1 = min(max(action[1], -1.0), 1.0)
-            rate_p = u0 * cfg[C_RATE_P]
-            rate_a = u1 * cfg[C_RATE_A]
-            a2 += u1 * u1
-        else:
-            rate_p = cfg[C_LOAD_RATE_FIXED]
-            rate_a = u0 * cfg[C_RATE_A]
-    else:
-        rate_p = u0 * cfg[C_RATE_P]
-    p0 = est[E_P]
-    a0 = est[E_ALPHA]
-    p1 = min(max(p0 + rate_p * dt, 0.0), cfg[C_P_MAX])
-    a1 = min(max(a0 + rate_a * dt, cfg[C_ALPHA_LO]), cfg[C_ALPHA_HI])
+    task = int(consts[C_TASK])
+    dt = consts[C_DT]
+    rate_p, rate_a, a2 = _task_rates(task, action, consts)
+    p0 = episode[E_P]
+    a0 = episode[E_ALPHA]
+    p1 = min(max(p0 + rate_p * dt, 0.0), consts[C_P_MAX])
+    a1 = min(max(a0 + rate_a * dt, consts[C_ALPHA_LO]), consts[C_ALPHA_HI])
     return p0, p1, a0, a1, a2
 
 
@@ -392,33 +545,20 @@ def _clip(x, lo, hi):
 
 
 @numba.njit(cache=True)
-def _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
+def _observe(consts, episode, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
              omega2):
-    task = int(cfg[C_TASK])
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    vals = (est[E_P], est[E_PRATE], est[E_ALPHA], est[E_ARATE], l_in, u1, u2, theta_tip,
-            l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
+    task = int(consts[C_TASK])
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    vals = (episode[E_P], episode[E_PRATE], episode[E_ALPHA], episode[E_ARATE], l_in, u1, u2,
+            theta_tip, l_dot, u2_dot, q[qs.QS_L], q[qs.QS_U2], omega2)
     for i in range(13):
-        obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]))
-    t = est[E_T]
-    hold = est[E_HOLD] / cfg[C_HOLD_TIME] if cfg[C_HOLD_TIME] > 0.0 else 0.0
-    if task == TASK_RESTABILIZE:
-        g0 = cfg[C_P_GOAL]
-        g1 = min(hold, 1.0)
-        g2 = t
-    elif task == TASK_TILT:
-        g0 = cfg[C_ALPHA_TARGET]
-        g1 = cfg[C_P_GOAL]
-        g2 = min(hold, 1.0)
-    else:
-        ur, urd = reference_deflection(t, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
-        un, und = reference_deflection(t + cfg[C_DT], cfg[C_REF_AMP], cfg[C_REF_PERIOD])
-        g0 = ur
-        g1 = un
-        g2 = urd
-    obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]))
-    obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]))
-    obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]))
+        obs[i] = np.float32(_clip(vals[i], bounds[0, i], bounds[1, i]) / bounds[2, i])
+    t = episode[E_T]
+    hold = episode[E_HOLD] / consts[C_HOLD_TIME] if consts[C_HOLD_TIME] > 0.0 else 0.0
+    g0, g1, g2 = _task_observation(task, consts, t, hold)
+    obs[13] = np.float32(_clip(g0, bounds[0, 13], bounds[1, 13]) / bounds[2, 13])
+    obs[14] = np.float32(_clip(g1, bounds[0, 14], bounds[1, 14]) / bounds[2, 14])
+    obs[15] = np.float32(_clip(g2, bounds[0, 15], bounds[1, 15]) / bounds[2, 15])
 
 
 @numba.njit(cache=True)
@@ -452,61 +592,58 @@ def _tip_velocity(state, model):
 
 
 @numba.njit(cache=True)
-def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
+def _accrue(episode, slot, amount):
+    """Add ``amount`` (>= 0) to the accumulated normalized penalty ``episode[slot]``, capped at
+    1 over the episode; returns the part added (the step's penalty before its weight)."""
+    room = max(1.0 - episode[slot], 0.0)
+    take = min(amount, room)
+    episode[slot] += take
+    return take
+
+
+@numba.njit(cache=True)
+def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
                  u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic):
     """Reward, success test, observation and info after the physics of one step."""
-    task = int(cfg[C_TASK])
-    dt = cfg[C_DT]
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    t1 = est[E_T] + dt
-    est[E_T] = t1
-    est[E_STEPS] += 1.0
-    est[E_P] = p1
-    est[E_ALPHA] = a1
-    est[E_PRATE] = (p1 - p0) / dt
-    est[E_ARATE] = (a1 - a0) / dt
-    est[E_U2_ABS_MAX] = max(est[E_U2_ABS_MAX], abs(u2))
-    omega2 = table_lookup(tab, 0, cfg, a1, p1)
+    task = int(consts[C_TASK])
+    dt = consts[C_DT]
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    t1 = episode[E_T] + dt
+    episode[E_T] = t1
+    episode[E_STEPS] += 1.0
+    episode[E_P] = p1
+    episode[E_ALPHA] = a1
+    episode[E_PRATE] = (p1 - p0) / dt
+    episode[E_ARATE] = (a1 - a0) / dt
+    episode[E_U2_ABS_MAX] = max(episode[E_U2_ABS_MAX], abs(u2))
+    omega2 = table_lookup(tab, 0, consts, a1, p1)
     # ---- success test (Restabilize, Tilt)
-    if outcome == OUTCOME_RUNNING and task != TASK_TRACK:
-        ok = (p1 >= cfg[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= cfg[C_STRAIGHT_TOL]
-              and settled)
-        if task == TASK_TILT:
-            ok = ok and abs(a1 - cfg[C_ALPHA_TARGET]) <= cfg[C_TILT_TOL]
+    if outcome == OUTCOME_RUNNING and _task_has_success(task):
+        ok = (p1 >= consts[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= consts[C_STRAIGHT_TOL]
+              and settled and _task_at_target(task, consts, a1))
         if ok:
-            est[E_HOLD] += dt
+            episode[E_HOLD] += dt
         else:
-            est[E_HOLD] = 0.0
-        if est[E_HOLD] >= cfg[C_HOLD_TIME] - 1e-9 * dt:
+            episode[E_HOLD] = 0.0
+        if episode[E_HOLD] >= consts[C_HOLD_TIME] - 1e-9 * dt:
             outcome = OUTCOME_SUCCESS
-            est[E_SUCCESS_TIME] = t1 - est[E_HOLD]
-    # ---- reward terms
-    pg = cfg[C_P_GOAL]
-    r_time = 0.0
-    r_progress = 0.0
-    r_tilt = 0.0
-    r_tracking = 0.0
-    u_ref = 0.0
-    if task != TASK_TRACK:
-        r_time = -cfg[C_W_TIME] * dt
-        r_progress = cfg[C_W_PROGRESS] * (min(p1, pg) - min(p0, pg)) / pg
-        if task == TASK_TILT:
-            span = max(cfg[C_ALPHA_HI] - cfg[C_ALPHA_LO], 1e-12)
-            at = cfg[C_ALPHA_TARGET]
-            r_tilt = -cfg[C_W_TILT] * (abs(a1 - at) - abs(a0 - at)) / span
-    else:
-        u_ref, urd = reference_deflection(t1, cfg[C_REF_AMP], cfg[C_REF_PERIOD])
-        err = abs(u2 - u_ref) / cfg[C_REF_AMP]
-        est[E_ERR_SUM] += err
-        r_tracking = -cfg[C_W_TRACKING] * err * dt
-    r_dev = -cfg[C_W_DEVIATION] * deviation * dt
-    r_action = -cfg[C_W_ACTION] * a2 * dt
-    r_success = cfg[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
-    r_failure = -cfg[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
+            episode[E_SUCCESS_TIME] = t1 - episode[E_HOLD]
+    # ---- reward terms (module docstring: each accumulated penalty is capped at its weight)
+    pg = consts[C_P_GOAL]
+    step_frac = dt / consts[C_REWARD_HORIZON]
+    r_time, r_progress, r_tilt, r_tracking, u_ref = _task_terms(
+        task, consts, episode, p0, p1, a0, a1, u2, t1, step_frac)
+    r_dev = -consts[C_W_DEVIATION] * _accrue(
+        episode, E_ACC_DEVIATION, min(deviation / consts[C_DEVIATION_SCALE], 1.0) * step_frac)
+    r_action = -consts[C_W_ACTION] * _accrue(episode, E_ACC_ACTION,
+                                          a2 / consts[C_N_ACTIONS] * step_frac)
+    r_success = consts[C_W_SUCCESS] if outcome == OUTCOME_SUCCESS else 0.0
+    r_failure = -consts[C_W_FAILURE] if outcome >= OUTCOME_EJECTED else 0.0
     total = r_time + r_progress + r_dev + r_action + r_tilt + r_tracking + r_success + r_failure
-    est[E_OUTCOME] = outcome
-    est[E_DELTA] = deviation
-    _observe(cfg, est, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot, omega2)
+    episode[E_OUTCOME] = outcome
+    episode[E_DELTA] = deviation
+    _observe(consts, episode, tab, bounds, obs, info, l_in, u1, u2, theta_tip, l_dot, u2_dot,
+             omega2)
     info[I_REWARD] = total
     info[I_R_TIME] = r_time
     info[I_R_PROGRESS] = r_progress
@@ -527,14 +664,15 @@ def _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, 
     info[I_U2_EQ] = q[qs.QS_U2]
     info[I_OMEGA2] = omega2
     info[I_DEVIATION] = deviation
-    info[I_HOLD] = est[E_HOLD]
+    info[I_HOLD] = episode[E_HOLD]
     info[I_U_REF] = u_ref
-    info[I_TRACK_ERR] = est[E_ERR_SUM] / est[E_STEPS]
+    info[I_TRACK_ERR] = episode[E_ERR_SUM] / episode[E_STEPS]
     info[I_MODEL_STATUS] = model_status
-    info[I_SUCCESS_TIME] = est[E_SUCCESS_TIME]
+    info[I_SUCCESS_TIME] = episode[E_SUCCESS_TIME]
     info[I_P_GOAL] = pg
-    info[I_U2_ABS_MAX] = est[E_U2_ABS_MAX]
+    info[I_U2_ABS_MAX] = episode[E_U2_ABS_MAX]
     info[I_KINETIC] = kinetic
+    _scene_info(consts, info)
     return outcome
 
 
@@ -553,7 +691,7 @@ def _qs_outcome(status):
 
 # ============================================================================ steps
 @numba.njit(cache=True)
-def step_qs(action, cfg, est, tab, bounds, obs, info):
+def step_qs(action, consts, episode, tab, bounds, obs, info):
     """One control step of the quasistatic fidelity. Returns the outcome (``OUTCOME_*``).
 
     The rod is the quasi-static state itself. Its validity estimate, the lag of a linear
@@ -563,31 +701,53 @@ def step_qs(action, cfg, est, tab, bounds, obs, info):
     (``delta <= settle_tol``); ``delta > validity_tol`` ends the episode
     (``quasistatic_invalid``): the quasistatic model cannot represent that trajectory.
     """
-    if est[E_OUTCOME] != 0.0:
+    if episode[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
-    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    return _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, True)
+
+
+@numba.njit(cache=True)
+def _qs_validity(consts, tab, a1, p1, du1, du2):
+    """``delta = |d(u1, u2)_eq/dt| / omega_1`` [lbar] (see :func:`step_qs`)."""
+    omega2 = table_lookup(tab, 0, consts, a1, p1)
+    if omega2 > 0.0:
+        return math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
+    return np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
+
+
+@numba.njit(cache=True)
+def _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict):
+    """The quasistatic step after the controls (``strict``: a too fast step ends the
+    episode as ``quasistatic_invalid``)."""
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     u1_old = q[qs.QS_U1]
     u2_old = q[qs.QS_U2]
     l_old = q[qs.QS_L]
-    scr = est[E_SCR0:E_SCR0 + 4]
-    status = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    scr = episode[E_SCR0:E_SCR0 + 4]
+    status = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr)
+    dt = consts[C_DT]
+    delta = _qs_validity(consts, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
+                         (q[qs.QS_U2] - u2_old) / dt)
+    return _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status,
+                      u2_old, l_old, delta)
+
+
+@numba.njit(cache=True)
+def _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status, u2_old,
+               l_old, delta):
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     outcome = _qs_outcome(status)
-    dt = cfg[C_DT]
-    du1 = (q[qs.QS_U1] - u1_old) / dt
-    du2 = (q[qs.QS_U2] - u2_old) / dt
-    omega2 = table_lookup(tab, 0, cfg, a1, p1)
-    if omega2 > 0.0:
-        delta = math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
-    else:
-        delta = np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
-    if outcome == OUTCOME_RUNNING and delta > cfg[C_VALIDITY_TOL]:
+    dt = consts[C_DT]
+    if strict and outcome == OUTCOME_RUNNING and delta > consts[C_VALIDITY_TOL]:
         outcome = OUTCOME_QS_INVALID
-    settled = delta <= cfg[C_SETTLE_TOL]
+    settled = delta <= consts[C_SETTLE_TOL]
     dev = min(delta, 10.0)
-    return _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+    episode[E_QS_DELTA] = delta
+    return _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                         q[qs.QS_L], q[qs.QS_U1], q[qs.QS_U2], q[qs.QS_THETA],
-                        (q[qs.QS_L] - l_old) / dt, du2, dev, settled, status, 0.0)
+                        (q[qs.QS_L] - l_old) / dt, (q[qs.QS_U2] - u2_old) / dt, dev, settled,
+                        status, 0.0)
 
 
 @numba.njit(cache=True)
@@ -604,7 +764,7 @@ def _dyn_outcome(status):
 
 
 @numba.njit(cache=True)
-def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
+def step_dyn_model(action, consts, episode, tab, bounds, model, work, obs, info):
     """One control step of the dynamic fidelity (the Ritz model, :func:`step_rod`), with
     the quasi-static reference advanced alongside. Returns the outcome.
 
@@ -614,21 +774,27 @@ def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
     (``tab[1]``) for ``jump_dwell`` [T0]. Settled: ``|l_in - l_eq|`` and ``|u2 - u2_eq|`` at
     most ``settle_tol``.
     """
-    if est[E_OUTCOME] != 0.0:
+    if episode[E_OUTCOME] != 0.0:
         return OUTCOME_INVALID
-    p0, p1, a0, a1, a2 = _controls(action, cfg, est)
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    return _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+
+
+@numba.njit(cache=True)
+def _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2):
+    """The dynamic step after the controls (see :func:`step_dyn_model`)."""
     n_dyn = 2 * model.phi.shape[0] + 2
-    y = est[E_DYN:E_DYN + n_dyn]
-    dt = cfg[C_DT]
-    status = step_rod(y, p0, p1, a0, a1, cfg[C_DYP0:C_DYP0 + 3], dt, model, work)
+    y = episode[E_DYN:E_DYN + n_dyn]
+    dt = consts[C_DT]
+    status = step_rod(y, p0, p1, a0, a1, consts[C_DYP0:C_DYP0 + 3], dt, model, work)
     outcome = _dyn_outcome(status)
-    q = est[E_QS:E_QS + qs.QS_STATE_SIZE]
-    scr = est[E_SCR0:E_SCR0 + 4]
-    qstatus = qs.qs_step(q, p1, a1, cfg[C_QSP0:C_QSP0 + 3], scr)
+    q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    scr = episode[E_SCR0:E_SCR0 + 4]
+    qstatus = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr)
     if outcome == OUTCOME_RUNNING and qstatus != qs.STATUS_OK:
         outcome = _qs_outcome(qstatus)
     n = n_dyn // 2
-    tip = est[E_SCR0:E_SCR0 + 2]
+    tip = episode[E_SCR0:E_SCR0 + 2]
     tip_position(y, model, work, tip)
     x_tip = tip[0]
     u2 = tip[1]
@@ -638,79 +804,209 @@ def step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info):
     vx, vy = _tip_velocity(y, model)
     l_in = y[0]
     # jump past the saddle, sustained
-    saddle = table_lookup(tab, 1, cfg, a1, p1)
+    saddle = table_lookup(tab, 1, consts, a1, p1)
     if th_tip > saddle:
-        est[E_DWELL] += dt
+        episode[E_DWELL] += dt
     else:
-        est[E_DWELL] = 0.0
-    if outcome == OUTCOME_RUNNING and est[E_DWELL] >= cfg[C_JUMP_DWELL] - 1e-9 * dt:
+        episode[E_DWELL] = 0.0
+    if outcome == OUTCOME_RUNNING and episode[E_DWELL] >= consts[C_JUMP_DWELL] - 1e-9 * dt:
         outcome = OUTCOME_JUMPED
     dl = abs(l_in - q[qs.QS_L])
     du = abs(u2 - q[qs.QS_U2])
-    settled = dl <= cfg[C_SETTLE_TOL] and du <= cfg[C_SETTLE_TOL]
-    en = est[E_SCR0:E_SCR0 + 4]
-    energies(y, 0.0, 0.0, cfg[C_DYP0:C_DYP0 + 3], model, work, en)
+    settled = dl <= consts[C_SETTLE_TOL] and du <= consts[C_SETTLE_TOL]
+    en = episode[E_SCR0:E_SCR0 + 4]
+    energies(y, 0.0, 0.0, consts[C_DYP0:C_DYP0 + 3], model, work, en)
     kin = en[0]  # kinetic energy [B/lbar]
-    out = _finish_step(cfg, est, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
+    out = _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                        l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin)
     info[I_SADDLE] = saddle
+    info[I_DYNAMIC_ACTIVE] = 1.0
     return out
 
 
 @numba.njit(cache=True)
-def step_dyn(action, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+def step_dyn(action, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
              settings, work, obs, info):
     """:func:`step_dyn_model` with the model's tables passed as arrays (a namedtuple argument
     costs microseconds of dispatch; built here inside the compiled code instead)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
-    return step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+    return step_dyn_model(action, consts, episode, tab, bounds, model, work, obs, info)
+
+
+# ============================================================================ adaptive
+@numba.njit(cache=True)
+def _equilibrium_coordinates(q_out, episode, p, alpha, consts, model, proj, work):
+    """Ritz coordinates ``(l_in, a_1..a_N)`` of the equilibrium near the quasi-static state
+    at load ``p`` and tilt ``alpha``: Newton on ``grad V = 0`` (:mod:`dynamics.model`) from
+    the guess ``l_in = l_eq``, ``theta(xi) = theta_tip (2 xi - xi^2)`` projected on the
+    modes by ``proj`` (N, G). Keeps the guess if Newton fails. Allocates (a switch only)."""
+    qst = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    N, G = proj.shape
+    th_tip = qst[qs.QS_THETA]
+    q_out[0] = qst[qs.QS_L]
+    for j in range(N):
+        acc = 0.0
+        for g in range(G):
+            x = model.xi[g]
+            acc += proj[j, g] * th_tip * (2.0 * x - x * x)
+        q_out[1 + j] = acc
+    trial = q_out.copy()
+    Kmat = np.empty((N + 1, N + 1))
+    grad = np.empty(N + 1)
+    it = _static_newton(trial, p * consts[C_K], alpha, consts[C_DYP0:C_DYP0 + 3], model, work,
+                        1e-10, 30, Kmat, grad)
+    if it >= 0:
+        for i in range(N + 1):
+            q_out[i] = trial[i]
+
+
+@numba.njit(cache=True)
+def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs, info):
+    """One control step of the adaptive fidelity (``model="auto"``): quasistatic while its
+    validity estimate ``delta`` (:func:`step_qs`) is at most ``validity_tol``; on the first
+    step where it is not, the Ritz model is started from the equilibrium at the step's start
+    with the velocity of the equilibrium under the step's controls, ``(q_eq(p1, a1) -
+    q_eq(p0, a0)) / dt``, and integrated (:func:`step_dyn_model`'s physics); it hands back
+    to the quasistatic model once ``|l_in - l_eq| + |u2 - u2_eq| <= settle_tol`` has held
+    for ``consts[C_SETTLE_HOLD]`` [T0] and ``delta`` is within ``validity_tol / 2``.
+    ``info["dynamic_active"]`` says which ran this step. Returns the outcome."""
+    if episode[E_OUTCOME] != 0.0:
+        return OUTCOME_INVALID
+    p0, p1, a0, a1, a2 = _controls(action, consts, episode)
+    dt = consts[C_DT]
+    n = model.phi.shape[0] + 1
+    y = episode[E_DYN:E_DYN + 2 * n]
+    qst = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
+    if episode[E_MODE] == 0.0:
+        # the quasistatic step, kept if valid (else undone and the dynamic model started)
+        for i in range(qs.QS_STATE_SIZE):
+            episode[E_QS_SAVE0 + i] = qst[i]
+        u1_old = qst[qs.QS_U1]
+        u2_old = qst[qs.QS_U2]
+        l_old = qst[qs.QS_L]
+        status = qs.qs_step(qst, p1, a1, consts[C_QSP0:C_QSP0 + 3], episode[E_SCR0:E_SCR0 + 4])
+        delta = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+                             (qst[qs.QS_U2] - u2_old) / dt)
+        if delta <= consts[C_VALIDITY_TOL] or status != qs.STATUS_OK:
+            out = _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, False,
+                             status, u2_old, l_old, delta)
+            info[I_DYNAMIC_ACTIVE] = 0.0
+            info[I_SWITCHES] = episode[E_SWITCHES]
+            return out
+        for i in range(qs.QS_STATE_SIZE):
+            qst[i] = episode[E_QS_SAVE0 + i]
+        # switch: the equilibrium at (p0, a0) and its rate under the step's controls
+        q0 = np.empty(n)
+        q1 = np.empty(n)
+        _equilibrium_coordinates(q0, episode, p0, a0, consts, model, proj, work)
+        for i in range(n):
+            q1[i] = q0[i]
+        ok = True
+        trial1 = q1.copy()
+        Kmat = np.empty((n, n))
+        grad = np.empty(n)
+        it = _static_newton(trial1, p1 * consts[C_K], a1, consts[C_DYP0:C_DYP0 + 3], model, work,
+                            1e-10, 30, Kmat, grad)
+        ok = it >= 0
+        for i in range(n):
+            y[i] = q0[i]
+            y[n + i] = (trial1[i] - q0[i]) / dt if ok else 0.0
+        episode[E_MODE] = 1.0
+        episode[E_SETTLED_TIME] = 0.0
+        episode[E_SWITCHES] += 1.0
+    u1_old = qst[qs.QS_U1]
+    u2_old = qst[qs.QS_U2]
+    out = _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
+    episode[E_QS_DELTA] = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+                                   (qst[qs.QS_U2] - u2_old) / dt)
+    info[I_DYNAMIC_ACTIVE] = 1.0
+    # settled long enough, and slow enough for the quasistatic model: hand back
+    if info[I_DEVIATION] <= consts[C_SETTLE_TOL]:
+        episode[E_SETTLED_TIME] += dt
+    else:
+        episode[E_SETTLED_TIME] = 0.0
+    if (out == OUTCOME_RUNNING and episode[E_SETTLED_TIME] >= consts[C_SETTLE_HOLD] - 1e-9 * dt
+            and episode[E_QS_DELTA] <= 0.5 * consts[C_VALIDITY_TOL]):
+        episode[E_MODE] = 0.0
+    info[I_SWITCHES] = episode[E_SWITCHES]
+    return out
+
+
+@numba.njit(cache=True)
+def step_auto(action, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+              settings, proj, work, obs, info):
+    """:func:`step_auto_model` with the model's tables passed as arrays."""
+    model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    return step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs, info)
 
 
 # ============================================================================ batches
-@numba.njit(cache=True, parallel=True)
-def step_qs_batch(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
-    """:func:`step_qs` over a batch: ``actions`` (B, 2), ``cfg`` (B, NC), ``est`` (B, NE),
+# Each row loop is written once (a plain Python function over the batch's rows) and compiled
+# twice: with numba.prange in parallel for large batches, and in one thread for small ones,
+# where waking the worker threads costs more than the steps (same arguments, same results).
+def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, skip):
+    """:func:`step_qs` over a batch: ``actions`` (B, 2), ``consts`` (B, NC), ``episode`` (B, NE),
     ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
     ``outcome`` (B,) int64; rows with ``skip[b]`` (B,) bool are left alone."""
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
+            outcome[b] = step_qs(actions[b], consts[b], episode[b], tab, bounds, obs[b], info[b])
 
 
-@numba.njit(cache=True, parallel=True)
-def step_dyn_batch(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
-                   phi_tip, settings, work, obs, info, outcome, skip):
+def _dyn_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+              settings, work, obs, info, outcome, skip):
     """:func:`step_dyn` over a batch (``work`` (B, W), one row per env)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
+            outcome[b] = step_dyn_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                         work[b], obs[b], info[b])
 
 
-@numba.njit(cache=True)
-def step_qs_rows(actions, cfg, est, tab, bounds, obs, info, outcome, skip):
-    """:func:`step_qs_batch` in one thread: for small batches, where waking the worker
-    threads costs more than the steps (same arguments, same results)."""
-    for b in range(actions.shape[0]):
-        if not skip[b]:
-            outcome[b] = step_qs(actions[b], cfg[b], est[b], tab, bounds, obs[b], info[b])
-
-
-@numba.njit(cache=True)
-def step_dyn_rows(actions, cfg, est, tab, bounds, xi, weights, integ, phi, dphi_exit,
-                  phi_tip, settings, work, obs, info, outcome, skip):
-    """:func:`step_dyn_batch` in one thread (small batches; same arguments, same results)."""
+def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
+               settings, proj, work, obs, info, outcome, skip):
+    """:func:`step_auto` over a batch (``work`` (B, W), one row per env)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
-    for b in range(actions.shape[0]):
+    for b in numba.prange(actions.shape[0]):
         if not skip[b]:
-            outcome[b] = step_dyn_model(actions[b], cfg[b], est[b], tab, bounds, model,
-                                        work[b], obs[b], info[b])
+            outcome[b] = step_auto_model(actions[b], consts[b], episode[b], tab, bounds, model,
+                                         proj, work[b], obs[b], info[b])
 
 
-@numba.njit(cache=True, parallel=True)
-def reset_batch(mask, cfg, est, tab, bounds, obs, info, outcome):
+def _reset_rows(mask, consts, episode, tab, bounds, obs, info, outcome):
     """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
-            outcome[b] = reset_scene(cfg[b], est[b], tab, bounds, obs[b], info[b])
+            outcome[b] = reset_scene(consts[b], episode[b], tab, bounds, obs[b], info[b])
+
+
+def _reset_drawn_rows(mask, template, scene_tab, draws, consts, episode, tab, bounds, obs, info,
+                      outcome):
+    """:func:`reset_drawn` for the rows with ``mask[b]`` (``draws`` (B, n_draws))."""
+    for b in numba.prange(mask.shape[0]):
+        if mask[b]:
+            outcome[b] = reset_drawn(template, scene_tab, draws[b], consts[b], episode[b], tab,
+                                     bounds, obs[b], info[b])
+
+
+def _compile(loop, name, parallel):
+    """``loop`` compiled under its own name (numba's cache files are named by the function's
+    qualified name, so the parallel and the serial compilation must not share one)."""
+    f = types.FunctionType(loop.__code__, loop.__globals__, name, loop.__defaults__,
+                           loop.__closure__)
+    f.__qualname__ = name
+    f.__doc__ = loop.__doc__
+    return numba.njit(cache=True, parallel=parallel)(f)
+
+
+step_qs_batch = _compile(_qs_rows, "step_qs_batch", True)
+step_qs_rows = _compile(_qs_rows, "step_qs_rows", False)
+step_dyn_batch = _compile(_dyn_rows, "step_dyn_batch", True)
+step_dyn_rows = _compile(_dyn_rows, "step_dyn_rows", False)
+reset_rows_parallel = _compile(_reset_rows, "reset_rows_parallel", True)
+reset_rows_serial = _compile(_reset_rows, "reset_rows_serial", False)
+step_auto_batch = _compile(_auto_rows, "step_auto_batch", True)
+step_auto_rows = _compile(_auto_rows, "step_auto_rows", False)
+reset_batch = reset_rows_parallel
+reset_drawn_parallel = _compile(_reset_drawn_rows, "reset_drawn_parallel", True)
+reset_drawn_serial = _compile(_reset_drawn_rows, "reset_drawn_serial", False)

@@ -13,6 +13,7 @@ Units everywhere: lengths in ``lbar``, time in ``T0 = lbar^2 sqrt(gamma/B)``, th
 
 from __future__ import annotations
 
+import inspect
 import math
 from typing import Any
 
@@ -20,92 +21,280 @@ import numpy as np
 
 from dynamics.validation import check_choice, check_int, check_real
 
-from . import _kernels as K
+from . import _kernels as kernels
+from .fidelity import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE  # base -> fidelity, never back
+from .tasks import TASKS
 
-__all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES"]
+__all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
+           "check_action", "observation_scales", "reward_bounds", "usable_tilts"]
 
 MODELS = ("quasistatic", "modal", "reference", "auto")
 
-#: Settings of ``model="reference"``: the converged end of the modal family.
-REFERENCE_MODES = 16
-REFERENCE_SUBSTEP_SCALE = 0.05
 
 #: Default reward weights per task (keys are the ``reward_<name>`` terms in ``info``).
-DEFAULT_REWARD_WEIGHTS = {
-    "restabilize": dict(time=1.0, progress=10.0, deviation=10.0, action=0.01, tilt=0.0,
-                        tracking=0.0, success=10.0, failure=10.0),
-    "tilt": dict(time=1.0, progress=10.0, deviation=10.0, action=0.01, tilt=10.0,
-                 tracking=0.0, success=10.0, failure=10.0),
-    "track": dict(time=0.0, progress=0.0, deviation=0.0, action=0.01, tilt=0.0,
-                  tracking=1.0, success=0.0, failure=10.0),
-}
+#: Each accumulating penalty (time, deviation, action, tracking) totals at most its weight
+#: over an episode and the potential-based terms (progress, tilt) at most theirs, so that a
+#: success (``success`` > the sum of all the others) outranks every failure and time-out
+#: (docs/envs.md, "Reward bound").
+DEFAULT_REWARD_WEIGHTS = {name: dict(spec.reward_weights) for name, spec in TASKS.items()}
+
+
+def reward_bounds(weights, task):
+    """``(success_min, other_max)``: the least return of any successful episode and the
+    largest of any other (failure or time-out), for any action sequence, from the weights
+    (docs/envs.md): ``success_min = w_success + w_progress - w_time - w_deviation -
+    w_action - w_tilt - w_tracking``, ``other_max = w_progress`` (a failure at most
+    ``w_progress - w_failure``). Track has no success: ``success_min = nan``."""
+    w = weights
+    penalties = w["time"] + w["deviation"] + w["action"] + w["tilt"] + w["tracking"]
+    if not TASKS[task].has_success:
+        return math.nan, w["progress"]
+    return w["success"] + w["progress"] - penalties, w["progress"]
 
 #: Names of the 13 common observation entries (the last three are task-specific).
 OBS_NAMES = ("p", "p_rate", "alpha", "alpha_rate", "l_in", "u1", "u2", "theta_tip",
              "l_in_rate", "u2_rate", "l_eq", "u2_eq", "omega2_1")
 
-_TASK_IDS = {"restabilize": K.TASK_RESTABILIZE, "tilt": K.TASK_TILT, "track": K.TASK_TRACK}
+_TASK_IDS = {name: spec.kernel_id for name, spec in TASKS.items()}
+assert _TASK_IDS == {"restabilize": kernels.TASK_RESTABILIZE, "tilt": kernels.TASK_TILT,
+                     "track": kernels.TASK_TRACK}
 _HALF_PI = 0.5 * math.pi
 
 
 def _pair(name, value, low, high, unit=""):
-    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]."""
+    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]; strings are refused."""
     if np.ndim(value) == 0:
-        v = check_real(name, value, low, high, unit=unit)
+        v = _real(name, value, low, high, unit=unit)
         return v, v
     vals = list(value)
     if len(vals) != 2:
         raise ValueError(f"{name} = {value!r} is not allowed; allowed: a number or a pair "
                          f"(low, high) in [{low:g}, {high:g}] {unit}".rstrip())
-    lo = check_real(f"{name}[0]", vals[0], low, high, unit=unit)
-    hi = check_real(f"{name}[1]", vals[1], lo, high, unit=unit)
+    lo = _real(f"{name}[0]", vals[0], low, high, unit=unit)
+    hi = _real(f"{name}[1]", vals[1], lo, high, unit=unit)
     return lo, hi
+
+
+#: The arguments of every task (name -> default) and the task-specific ones; any other
+#: keyword, or one of another task, is refused (``ValueError``).
+COMMON_ARGUMENTS = dict(
+    q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05, model="modal", n_modes=4,
+    tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
+    hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
+    reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
+TASK_ARGUMENTS = {name: dict(spec.arguments) for name, spec in TASKS.items()}
+#: The documentation of every argument: name -> (allowed values and unit, meaning); the
+#: class docstrings' argument tables are generated from it (:func:`argument_table`) and
+#: the defaults come from :data:`COMMON_ARGUMENTS` / :data:`TASK_ARGUMENTS`.
+ARGUMENT_DOCS = {
+    "q": ("[0.05, 0.95]", "stiffness ratio 16 k lbar^3 / (27 pi^2 B)"),
+    "alpha": ("usable tilts [rad]", "tilt (Tilt: working tilt > alpha_max(q)); None: default"),
+    "lhat": ("[0.05, 4] lbar", "inside length lhat / lbar"),
+    "damping": ("[0, 10]", "viscous damping c [sqrt(gamma B)/lbar^2]"),
+    "dt": ("(0, 1] T0", "control step"),
+    "model": ("quasistatic|modal|reference|auto", "fidelity (auto: adaptive)"),
+    "n_modes": ("1..32", "modes of the modal model"),
+    "tolerance": ("> 0 lbar", "tip error the dynamic part of model='auto' must meet"),
+    "max_load_rate": ("(0, 100] 1/T0", "load rate at a = 1"),
+    "reward_weights": ("dict", "weights overriding the defaults (keys: the reward terms)"),
+    "straight_tol": ("[1e-4, 0.1] lbar", "straightness of success"),
+    "settle_tol": ("[1e-5, 0.5] lbar", "vibration of success"),
+    "hold_time": ("[0, 1000] T0", "settling hold; None: half the axial period"),
+    "validity_tol": ("[1e-4, 10] lbar", "quasistatic validity bound (auto: switch)"),
+    "jump_dwell": ("[0, 100] T0", "time beyond the saddle that counts as a jump"),
+    "load_margin": ("[0, 0.9]", "p_max as a fraction from p_goal to full insertion"),
+    "alpha_range": ("pair in the usable tilts", "per-episode tilt range (lo, hi) [rad]"),
+    "reward_horizon": ("> 0 T0", "H of the penalties; None: the registered time limit"),
+    "deviation_scale": ("[1e-4, 10] lbar", "deviation at which its penalty saturates"),
+    "action_delay": ("0..100 steps", "whole control steps between an action and its effect"),
+    "observation_noise": ("[0, 10], 1 or 16", "std of Gaussian noise per observed entry"),
+    "tilt_range": ("pair [rad]", "the tilt's range; its low end below alpha_max(q)"),
+    "max_tilt_rate": ("(0, 10] rad/T0", "tilt rate at a = 1"),
+    "tilt_tol": ("(0, 0.2] rad", "tilt tolerance of success"),
+    "control_load": ("True|False", "the agent also sets the load rate"),
+    "load_ramp_time": ("(0, 1e4] T0", "with control_load=False: the load ramp"),
+    "reference_period": ("[0.1, 1e4] T0 or pair", "period of the reference"),
+    "reference_amplitude": ("[0.01, 0.95] or pair", "reference amplitude / u2_max"),
+}
+
+
+def argument_table(task, indent="    "):
+    """The reST table of ``task``'s arguments (name, default, allowed, meaning)."""
+    rows = [(n, _default_text(n, d), *ARGUMENT_DOCS[n])
+            for n, d in dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[task]).items()]
+    rows.append(("render_mode", "None", "rgb_array|human", "rendering"))
+    widths = [max(len(r[i]) for r in rows + [("name", "default", "allowed", "meaning")])
+              for i in range(4)]
+    rule = indent + "  ".join("=" * w for w in widths)
+    fmt = lambda r: indent + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa
+    return "\n".join([rule, fmt(("name", "default", "allowed", "meaning")), rule]
+                     + [fmt(r) for r in rows] + [rule])
+
+
+def _default_text(name, default):
+    if name in ("max_tilt_rate", "tilt_tol"):
+        return f"{math.degrees(default):g} deg" + ("/T0" if name == "max_tilt_rate" else "")
+    return repr(default) if isinstance(default, str) else f"{default}"
+
+
+#: The stiffness ratios and inside lengths the tasks support (tested by the fuzz test).
+Q_RANGE = (0.05, 0.95)
+LHAT_RANGE = (0.05, 4.0)
+#: The reward horizon [T0] per task (the registered time limit at dt = 0.05): every
+#: accumulated penalty reaches its full weight only after this long (docs/envs.md).
+REWARD_HORIZON = {name: spec.reward_horizon for name, spec in TASKS.items()}
+#: The largest tilt spacing [rad] of the per-scene cache of the oracle's goal, and its size.
+SCENE_GRID_STEP = math.radians(0.01)
+SCENE_GRID_MAX = 401
+
+
+def _pow2(x):
+    """The power of two nearest to ``x`` > 0 (a scale that float32 divides exactly)."""
+    return 2.0 ** round(math.log2(x))
+
+
+#: The observation scales shared by every task (entries 0..12; each task's last three are in
+#: its spec), as powers of two; ``None`` marks the rate scales that follow the action rates.
+_COMMON_SCALES = (1.0, None, 0.5, None, 1.0, 0.25, 0.25, 1.0, 1.0, 2.0, 1.0, 0.25, 0.125)
+
+
+
+def observation_scales(task, *, max_load_rate=1.0, max_tilt_rate=math.radians(10.0),
+                       reward_horizon=None):
+    """(NO,) the scale of each observed quantity: ``obs = clipped raw value / scale``, so that
+    the observation is of order one (docs/envs.md lists them). Powers of two, so that
+    ``obs * scale`` is the raw float32 value exactly: the load rate's is the power of two
+    nearest ``max_load_rate``, the tilt rate's nearest ``max_tilt_rate`` (Tilt; else 1), the
+    time's (Restabilize) nearest the reward horizon [T0]."""
+    spec = TASKS[check_choice("task", task, tuple(_TASK_IDS))]
+    horizon = spec.reward_horizon if reward_horizon is None else reward_horizon
+    scales = list(_COMMON_SCALES) + [_pow2(horizon) if x is None else x
+                                     for x in spec.extra_obs_scales]
+    scales[1] = _pow2(max_load_rate)
+    scales[3] = 1.0 if spec.fixed_tilt else _pow2(max_tilt_rate)
+    return np.array(scales, dtype=float)
+
+
+def _real(name, value, *args, **kwargs):
+    """:func:`check_real` that refuses strings (``"0.5"`` is not a number here)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
+    return check_real(name, value, *args, **kwargs)
+
+
+def _bool(name, value):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} = {value!r} is not allowed; allowed: True or False")
+
+
+def _modal_projection(model):
+    """``(N, G)``: the weighted least-squares map from a rotation field at the model's
+    quadrature nodes to its modal coefficients (the adaptive model's starting guess)."""
+    phi = np.asarray(model.phi)
+    w = np.asarray(model.weights)
+    gram = (phi * w) @ phi.T
+    return np.ascontiguousarray(np.linalg.solve(gram, phi * w))
+
+
+def _scene_goals(task, alphas, k_hat, straight_tol):
+    out = np.empty((len(alphas), 3))
+    kernels.scene_goal_grid(_TASK_IDS[task], np.asarray(alphas, dtype=float), k_hat, straight_tol,
+                      out)
+    return out
+
+
+def usable_tilts(task, q, straight_tol=0.01):
+    """The tilts [rad] at which a fixed-tilt task (Restabilize, Track) has a goal:
+    ``(lo, hi)`` with ``hi = alpha_max(q)``; below ``lo`` the quasi-static path never bends
+    the rod by ``straight_tol`` (no restabilized goal; Track: no rising path). Found on a grid
+    of 64 tilts and refined by bisection; ``lo`` is moved inward by 1e-6 rad."""
+    from dynamics.equilibrium import alpha_max
+    from dynamics.params import spring_stiffness_from_q
+    from dynamics.quasistatic import ALPHA_MIN
+
+    amax = alpha_max(q).alpha_max
+    k = spring_stiffness_from_q(q)
+    grid = np.linspace(ALPHA_MIN, amax, 64)
+    ok = np.isfinite(_scene_goals(task, grid, k, straight_tol)[:, 0])
+    if not ok[-1]:
+        return None
+    i = len(ok) - 1
+    while i > 0 and ok[i - 1]:
+        i -= 1
+    if i == 0:
+        return ALPHA_MIN, amax
+    a, b = grid[i - 1], grid[i]  # not usable at a, usable at b
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        if np.isfinite(_scene_goals(task, [m], k, straight_tol)[0, 0]):
+            b = m
+        else:
+            a = m
+    return min(b + 1e-6, amax), amax
 
 
 class EnvConfig:
     """Checked arguments and derived constants of one task (shared by single and vector envs).
 
     See the task classes (:class:`envs.restabilize.RestabilizeEnv`, ...) for the arguments.
+    Everything a scene can be is decided here: a configuration whose tilts (or tilt range)
+    leave the usable set is refused with a ``ValueError`` naming the argument and the usable
+    range, so that every later ``reset`` succeeds.
     """
 
-    def __init__(self, task: str, *, q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05,
-                 model="modal", n_modes=4, tolerance=1e-3, max_load_rate=1.0,
-                 max_tilt_rate=math.radians(10.0), reward_weights=None, straight_tol=0.01,
-                 settle_tol=0.01, hold_time=None, validity_tol=0.05, jump_dwell=1.0,
-                 load_margin=0.25, alpha_range=None, tilt_range=None, tilt_tol=math.radians(0.5),
-                 control_load=True, load_ramp_time=20.0, reference_period=20.0,
-                 reference_amplitude=0.6):
+    def __init__(self, task: str, **kwargs):
         from dynamics.equilibrium import alpha_max
         from dynamics.params import spring_stiffness_from_q
         from dynamics.quasistatic import ALPHA_MIN
 
         self.task = check_choice("task", task, tuple(_TASK_IDS))
-        self.q = check_real("q", q, 0.0, 1.0, low_open=True, high_open=True)
+        self.spec = TASKS[self.task]
+        allowed = dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[self.task])
+        for key in kwargs:
+            if key not in allowed:
+                other = [t for t, a in TASK_ARGUMENTS.items() if key in a]
+                where = (f" (an argument of {', '.join(other)} only)" if other else "")
+                raise ValueError(f"argument {key!r} is not allowed for task {self.task!r}"
+                                 f"{where}; allowed: {sorted(allowed)}")
+        args = dict(allowed, **kwargs)
+        self.given = set(kwargs)
+        q, alpha, lhat = args["q"], args["alpha"], args["lhat"]
+        self.q = _real("q", q, *Q_RANGE)
         self.k_hat = spring_stiffness_from_q(self.q)
         self.alpha_max = alpha_max(self.q).alpha_max
-        self.lhat = check_real("lhat", lhat, 0.0, 4.0, unit="lbar")
-        self.damping = check_real("damping", damping, 0.0, 10.0)
-        self.dt = check_real("dt", dt, 0.0, 1.0, low_open=True, unit="T0")
-        self.model = check_choice("model", model, MODELS)
-        self.n_modes = check_int("n_modes", n_modes, 1, 32)
-        self.tolerance = check_real("tolerance", tolerance, 0.0, low_open=True, unit="lbar")
-        self.max_load_rate = check_real("max_load_rate", max_load_rate, 0.0, 100.0,
-                                        low_open=True, unit="1/T0")
-        self.straight_tol = check_real("straight_tol", straight_tol, 1e-4, 0.1, unit="lbar")
-        self.settle_tol = check_real("settle_tol", settle_tol, 1e-5, 0.5, unit="lbar")
-        self.validity_tol = check_real("validity_tol", validity_tol, 1e-4, 10.0, unit="lbar")
-        self.jump_dwell = check_real("jump_dwell", jump_dwell, 0.0, 100.0, unit="T0")
-        self.load_margin = check_real("load_margin", load_margin, 0.0, 0.9)
+        self.lhat = _real("lhat", lhat, *LHAT_RANGE, unit="lbar")
+        self.damping = _real("damping", args["damping"], 0.0, 10.0)
+        self.dt = _real("dt", args["dt"], 0.0, 1.0, low_open=True, unit="T0")
+        self.model = check_choice("model", args["model"], MODELS)
+        self.n_modes = check_int("n_modes", args["n_modes"], 1, 32)
+        self.tolerance = _real("tolerance", args["tolerance"], 0.0, low_open=True, unit="lbar")
+        self.max_load_rate = _real("max_load_rate", args["max_load_rate"], 0.0, 100.0,
+                                   low_open=True, unit="1/T0")
+        self.straight_tol = _real("straight_tol", args["straight_tol"], 1e-4, 0.1, unit="lbar")
+        self.settle_tol = _real("settle_tol", args["settle_tol"], 1e-5, 0.5, unit="lbar")
+        self.validity_tol = _real("validity_tol", args["validity_tol"], 1e-4, 10.0,
+                                  unit="lbar")
+        self.jump_dwell = _real("jump_dwell", args["jump_dwell"], 0.0, 100.0, unit="T0")
+        self.load_margin = _real("load_margin", args["load_margin"], 0.0, 0.9)
+        self.deviation_scale = _real("deviation_scale", args["deviation_scale"], 1e-4, 10.0,
+                                     low_open=False, unit="lbar")
+        self.reward_horizon = (REWARD_HORIZON[self.task] if args["reward_horizon"] is None else
+                               _real("reward_horizon", args["reward_horizon"], 0.0, 1e6,
+                                     low_open=True, unit="T0"))
+        self.action_delay = check_int("action_delay", args["action_delay"], 0, 100)
         axial_half_period = math.pi * math.sqrt((1.0 + self.lhat) / self.k_hat)
-        self.hold_time = (axial_half_period if hold_time is None else
-                          check_real("hold_time", hold_time, 0.0, 1000.0, unit="T0"))
-        # ---- tilt: the fixed-tilt tasks need alpha <= alpha_max(q), Tilt needs alpha > it
+        self.hold_time = (axial_half_period if args["hold_time"] is None else
+                          _real("hold_time", args["hold_time"], 0.0, 1000.0, unit="T0"))
+        # ---- tilt: the fixed-tilt tasks need a tilt with a goal, at most alpha_max(q);
+        # Tilt a working tilt above alpha_max(q) (with a goal) and a range reaching below it
         amax = self.alpha_max
         amax_deg = math.degrees(amax)
         if self.task == "tilt":
             default_alpha = amax + math.radians(3.0)
-            a = check_real("alpha", default_alpha if alpha is None else alpha, amax, _HALF_PI,
-                           low_open=True, high_open=True, unit="rad")
+            a = _real("alpha", default_alpha if alpha is None else alpha, amax, _HALF_PI,
+                      low_open=True, high_open=True, unit="rad")
+            tilt_range = args["tilt_range"]
             lo, hi = ((a - math.radians(10.0), a) if tilt_range is None else
                       _pair("tilt_range", tilt_range, ALPHA_MIN, _HALF_PI - 1e-6, "rad"))
             lo = max(lo, ALPHA_MIN)
@@ -114,41 +303,58 @@ class EnvConfig:
                     f"tilt_range = ({lo:g}, {hi:g}) rad has no tilt below alpha_max(q = "
                     f"{self.q:g}) = {amax:g} rad ({amax_deg:.3f} deg): the task is infeasible; "
                     f"allowed: tilt_range[0] < {amax:g} rad")
-            self.max_tilt_rate = check_real("max_tilt_rate", max_tilt_rate, 0.0, 10.0,
-                                            low_open=True, unit="rad/T0")
-            self.tilt_tol = check_real("tilt_tol", tilt_tol, 0.0, 0.2, low_open=True, unit="rad")
-            self.control_load = bool(control_load)
-            self.load_ramp_time = check_real("load_ramp_time", load_ramp_time, 0.0, 1e4,
-                                             low_open=True, unit="T0")
+            if not hi >= a:
+                raise ValueError(f"tilt_range[1] = {hi:g} rad is out of range; allowed: >= "
+                                 f"alpha = {a:g} rad (the working tilt)")
+            self.max_tilt_rate = _real("max_tilt_rate", args["max_tilt_rate"], 0.0, 10.0,
+                                       low_open=True, unit="rad/T0")
+            self.tilt_tol = _real("tilt_tol", args["tilt_tol"], 0.0, 0.2, low_open=True,
+                                  unit="rad")
+            self.control_load = _bool("control_load", args["control_load"])
+            self.load_ramp_time = _real("load_ramp_time", args["load_ramp_time"], 0.0, 1e4,
+                                        low_open=True, unit="T0")
+            self.usable_alpha = (math.nextafter(amax, 2.0), hi)
         else:
-            default_alpha = math.radians(20.0) if amax > math.radians(20.0) else 0.75 * amax
-            a = check_real("alpha", default_alpha if alpha is None else alpha, ALPHA_MIN, amax,
-                           unit="rad")
+            usable = usable_tilts(self.task, self.q, self.straight_tol)
+            if usable is None:
+                raise ValueError(f"q = {self.q:g} has no usable tilt for task {self.task!r} "
+                                 f"(straight_tol = {self.straight_tol:g}); allowed: q in "
+                                 f"[{Q_RANGE[0]:g}, {Q_RANGE[1]:g}] with a smaller q")
+            self.usable_alpha = usable
+            u_lo, u_hi = usable
+            if alpha is None:
+                a = next(x for x in (math.radians(20.0), 0.75 * amax, 0.5 * (u_lo + u_hi))
+                         if u_lo <= x <= u_hi)
+            else:
+                a = _real("alpha", alpha, u_lo, u_hi, unit="rad (the tilts with a goal at "
+                          f"q = {self.q:g}, straight_tol = {self.straight_tol:g})")
             lo = hi = a
             self.max_tilt_rate = 0.0
             self.tilt_tol = 0.0
             self.control_load = True
             self.load_ramp_time = 0.0
         self.alpha = a
-        # per-episode randomization of the tilt (alpha_range) must keep the task's rule
+        # per-episode randomization of the tilt (alpha_range) must stay in the usable set
+        alpha_range = args["alpha_range"]
         if alpha_range is None:
             self.alpha_range = (a, a)
         else:
-            if self.task == "tilt":
-                self.alpha_range = _pair("alpha_range", alpha_range, amax + 1e-9, hi, "rad")
-            else:
-                self.alpha_range = _pair("alpha_range", alpha_range, ALPHA_MIN, amax, "rad")
+            u_lo, u_hi = self.usable_alpha
+            unit = (f"rad (the usable tilts at q = {self.q:g}: "
+                    + ("above alpha_max, at most tilt_range[1])" if self.task == "tilt"
+                       else "those with a goal)"))
+            self.alpha_range = _pair("alpha_range", alpha_range, u_lo, u_hi, unit)
         if self.task == "tilt":
             hi = max(hi, self.alpha_range[1])
-            if not self.alpha_range[0] >= lo:
-                raise ValueError(f"alpha_range[0] = {self.alpha_range[0]:g} rad is out of range; "
-                                 f"allowed: >= tilt_range[0] = {lo:g} rad")
         self.tilt_lo, self.tilt_hi = lo, hi
         # ---- Track reference
-        self.reference_period = _pair("reference_period", reference_period, 0.1, 1e4, "T0")
-        self.reference_amplitude = _pair("reference_amplitude", reference_amplitude, 0.01, 0.95)
+        self.reference_period = _pair("reference_period", args.get("reference_period", 20.0),
+                                      0.1, 1e4, "T0")
+        self.reference_amplitude = _pair("reference_amplitude",
+                                         args.get("reference_amplitude", 0.6), 0.01, 0.95)
         # ---- rewards
         w = dict(DEFAULT_REWARD_WEIGHTS[self.task])
+        reward_weights = args["reward_weights"]
         if reward_weights is not None:
             if not isinstance(reward_weights, dict):
                 raise ValueError(f"reward_weights = {reward_weights!r} is not allowed; allowed: a "
@@ -157,22 +363,26 @@ class EnvConfig:
                 if key not in w:
                     raise ValueError(f"reward_weights has the key {key!r}; allowed: "
                                      f"{sorted(w)}")
-                w[key] = check_real(f"reward_weights[{key!r}]", val, 0.0, 1e6)
+                w[key] = _real(f"reward_weights[{key!r}]", val, 0.0, 1e6)
         self.reward_weights = w
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
         self.dynamic = self.model_kind != "quasistatic"
+        self.adaptive = self.model_kind == "auto"
         if self.dynamic:
             from dynamics.model import make_model, make_work, state_size
 
             self.rod_model = make_model(self.model_modes, substep_scale=self.substep_scale)
             self.n_dyn = state_size(self.model_modes)
             self.work_size = make_work(self.rod_model).shape[0]
+            self.projection = _modal_projection(self.rod_model)
         else:
             self.rod_model = None
             self.n_dyn = 0
             self.work_size = 1
-        self.n_est = K.E_DYN + self.n_dyn
+        self.n_est = kernels.E_DYN + self.n_dyn
+        # ---- the oracle's per-scene goal, cached on a grid of the tilts an episode can have
+        self._build_scene_grid()
         # ---- tables and bounds
         self.p_bound = 1.0 / math.cos(max(self.tilt_hi, self.alpha_range[1]))
         self._table = None
@@ -182,7 +392,69 @@ class EnvConfig:
                            max(self.tilt_hi, self.alpha_range[1]))
         self.action_dim = 2 if (self.task == "tilt" and self.control_load) else 1
         self.bounds = self._bounds()
+        #: the observation space's bounds: the raw bounds divided by the scales (float32)
+        self.obs_scale = self.bounds[2].copy()
+        self.obs_low = (self.bounds[0] / self.obs_scale).astype(np.float32)
+        self.obs_high = (self.bounds[1] / self.obs_scale).astype(np.float32)
+        self.observation_noise = self._noise(args["observation_noise"])
         self.cfg_template = self._cfg()
+
+    def _noise(self, value):
+        """``observation_noise``: one standard deviation, or one per observed quantity."""
+        if np.ndim(value) == 0:
+            s = _real("observation_noise", value, 0.0, 10.0)
+            return np.full(kernels.NO, s)
+        vals = list(value) if not isinstance(value, (str, bytes)) else [value]
+        if len(vals) != kernels.NO:
+            raise ValueError(f"observation_noise has {len(vals)} entries; allowed: a number "
+                             f"or {kernels.NO} numbers (one per observed quantity), each in "
+                             "[0, 10]")
+        return np.array([_real(f"observation_noise[{i}]", v, 0.0, 10.0)
+                         for i, v in enumerate(vals)])
+
+    # ------------------------------------------------------------------ scene cache
+    def _build_scene_grid(self):
+        """The oracle's goal on a grid of the target tilts (``alpha_range``): exact for a
+        fixed tilt, else linearly interpolated between tilts at most 0.01 deg apart (checked
+        finite at every node here, so every draw has a goal)."""
+        lo, hi = self.alpha_range
+        n = 1 if hi == lo else min(SCENE_GRID_MAX,
+                                   max(2, int(math.ceil((hi - lo) / SCENE_GRID_STEP)) + 1))
+        alphas = np.linspace(lo, hi, n) if n > 1 else np.array([lo])
+        goals = _scene_goals(self.task, alphas, self.k_hat, self.straight_tol)
+        bad = ~np.isfinite(goals[:, 0])
+        if bad.any():
+            name = "alpha" if n == 1 else "alpha_range"
+            raise ValueError(
+                f"{name} = {self.alpha if n == 1 else self.alpha_range} rad has a tilt without a "
+                f"goal ({alphas[bad][0]:g} rad: the oracle finds no restabilized straight rod "
+                f"there at q = {self.q:g}); allowed: tilts in the usable range "
+                f"[{self.usable_alpha[0]:g}, {self.usable_alpha[1]:g}] rad")
+        self.scene_alphas = alphas
+        self.scene_goals = goals
+        self._scene_rows = [tuple(map(float, r)) for r in goals]  # fast scalar access
+        self._scene_a0 = float(alphas[0])
+        self._scene_da = float(alphas[1] - alphas[0]) if n > 1 else 1.0
+
+    def scene_goal(self, alpha):
+        """``(p_goal, u2_track_max, theta_track_max)`` at target tilt ``alpha`` from the
+        cache (interpolated), or computed if ``alpha`` is off its grid (a reset option)."""
+        rows = self._scene_rows
+        n = len(rows)
+        if n == 1:
+            if alpha == self._scene_a0:
+                return rows[0]
+        else:
+            x = (alpha - self._scene_a0) / self._scene_da
+            if -1e-9 <= x <= n - 1 + 1e-9:
+                x = min(max(x, 0.0), n - 1.0)
+                i = min(int(x), n - 2)
+                f = x - i
+                g0, u0, t0 = rows[i]
+                g1, u1, t1 = rows[i + 1]
+                return ((1 - f) * g0 + f * g1, (1 - f) * u0 + f * u1, (1 - f) * t0 + f * t1)
+        out = _scene_goals(self.task, [alpha], self.k_hat, self.straight_tol)[0]
+        return float(out[0]), float(out[1]), float(out[2])
 
     # ------------------------------------------------------------------ model choice
     def _resolve_model(self):
@@ -194,11 +466,14 @@ class EnvConfig:
             return "modal", self.n_modes, DEFAULT_SETTINGS["substep_scale"]
         if self.model == "reference":
             return "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
-        from .fidelity import choose_model
+        # "auto": the adaptive model; its dynamic part is the cheapest dynamic model whose
+        # measured error meets the tolerance (envs/fidelity.py)
+        from .fidelity import choose_model, load_table
 
+        rows = [r for r in load_table()[0] if r["model"] != "quasistatic"]
         choice = choose_model(self.tolerance, dt=self.dt,
-                              ramp_time=self._fastest_ramp_time())
-        return choice.kind, choice.n_modes, choice.substep_scale
+                              ramp_time=self._fastest_ramp_time(), rows=rows)
+        return "auto", choice.n_modes, choice.substep_scale
 
     def _fastest_ramp_time(self):
         """The shortest time [T0] in which the action can ramp the load to ``1/cos(alpha)``."""
@@ -216,6 +491,8 @@ class EnvConfig:
         p_top = 0.995 / math.cos(hi)
         self._table = oracle_table(self.q, self.lhat, lo, hi, p_top)
         self.p_bound = max(self.p_bound, 1.0 / math.cos(hi))
+        if getattr(self, "cfg_template", None) is not None:  # grown by a reset option
+            self._write_table_grid(self.cfg_template)
 
     @property
     def table(self):
@@ -223,48 +500,63 @@ class EnvConfig:
 
     # ------------------------------------------------------------------ packed constants
     def _cfg(self):
-        c = np.zeros(K.NC)
-        c[K.C_TASK] = _TASK_IDS[self.task]
-        c[K.C_DYNAMIC] = 1.0 if self.dynamic else 0.0
-        c[K.C_DT] = self.dt
-        c[K.C_K] = self.k_hat
-        c[K.C_LHAT] = self.lhat
-        c[K.C_DAMP] = self.damping
-        c[K.C_QSP0:K.C_QSP0 + 3] = (self.k_hat, self.lhat, 0.01)
-        c[K.C_DYP0:K.C_DYP0 + 3] = (self.k_hat, self.lhat, self.damping)
-        c[K.C_RATE_P] = self.max_load_rate
-        c[K.C_ALPHA_LO] = self.tilt_lo
-        c[K.C_ALPHA_HI] = self.tilt_hi
-        c[K.C_RATE_A] = self.max_tilt_rate
-        c[K.C_ALPHA_START] = self.alpha
-        c[K.C_ALPHA_TARGET] = self.alpha
-        c[K.C_STRAIGHT_TOL] = self.straight_tol
-        c[K.C_SETTLE_TOL] = self.settle_tol
-        c[K.C_HOLD_TIME] = self.hold_time
-        c[K.C_VALIDITY_TOL] = self.validity_tol
-        c[K.C_TILT_TOL] = self.tilt_tol
-        c[K.C_JUMP_DWELL] = self.jump_dwell
-        c[K.C_CONTROL_LOAD] = 1.0 if self.control_load else 0.0
-        c[K.C_LOAD_RAMP_TIME] = self.load_ramp_time if self.load_ramp_time > 0 else 1.0
-        c[K.C_LOAD_MARGIN] = self.load_margin
-        c[K.C_REF_PERIOD] = self.reference_period[0]
-        c[K.C_REF_AMP_FRACTION] = self.reference_amplitude[0]
+        c = np.zeros(kernels.NC)
+        c[kernels.C_TASK] = _TASK_IDS[self.task]
+        c[kernels.C_DYNAMIC] = 1.0 if self.dynamic else 0.0
+        c[kernels.C_DT] = self.dt
+        c[kernels.C_K] = self.k_hat
+        c[kernels.C_LHAT] = self.lhat
+        c[kernels.C_DAMP] = self.damping
+        c[kernels.C_QSP0:kernels.C_QSP0 + 3] = (self.k_hat, self.lhat, 0.01)
+        c[kernels.C_DYP0:kernels.C_DYP0 + 3] = (self.k_hat, self.lhat, self.damping)
+        c[kernels.C_RATE_P] = self.max_load_rate
+        c[kernels.C_ALPHA_LO] = self.tilt_lo
+        c[kernels.C_ALPHA_HI] = self.tilt_hi
+        c[kernels.C_RATE_A] = self.max_tilt_rate
+        c[kernels.C_ALPHA_START] = self.alpha
+        c[kernels.C_ALPHA_TARGET] = self.alpha
+        c[kernels.C_STRAIGHT_TOL] = self.straight_tol
+        c[kernels.C_SETTLE_TOL] = self.settle_tol
+        c[kernels.C_HOLD_TIME] = self.hold_time
+        c[kernels.C_VALIDITY_TOL] = self.validity_tol
+        c[kernels.C_TILT_TOL] = self.tilt_tol
+        c[kernels.C_JUMP_DWELL] = self.jump_dwell
+        c[kernels.C_CONTROL_LOAD] = 1.0 if self.control_load else 0.0
+        c[kernels.C_LOAD_RAMP_TIME] = self.load_ramp_time if self.load_ramp_time > 0 else 1.0
+        c[kernels.C_LOAD_MARGIN] = self.load_margin
+        c[kernels.C_REF_PERIOD] = self.reference_period[0]
+        c[kernels.C_REF_AMP_FRACTION] = self.reference_amplitude[0]
+        c[kernels.C_REWARD_HORIZON] = self.reward_horizon
+        c[kernels.C_DEVIATION_SCALE] = self.deviation_scale
+        c[kernels.C_N_ACTIONS] = 2.0 if (self.task == "tilt" and self.control_load) else 1.0
+        c[kernels.C_ALPHA_DRAW_LO], c[kernels.C_ALPHA_DRAW_HI] = self.alpha_range
+        c[kernels.C_PERIOD_DRAW_LO], c[kernels.C_PERIOD_DRAW_HI] = self.reference_period
+        c[kernels.C_AMP_DRAW_LO], c[kernels.C_AMP_DRAW_HI] = self.reference_amplitude
+        c[kernels.C_SCENE_A0] = self._scene_a0
+        c[kernels.C_SCENE_DA] = self._scene_da
+        c[kernels.C_SCENE_N] = self.scene_goals.shape[0]
+        c[kernels.C_FIXED_TILT] = 1.0 if self.spec.fixed_tilt else 0.0
+        c[kernels.C_SETTLE_HOLD] = self.hold_time
+        self.n_draws = sum(int(r[1] != r[0]) for r in
+                           (self.alpha_range, self.reference_period, self.reference_amplitude))
         for name, val in self.reward_weights.items():
-            c[getattr(K, "C_W_" + name.upper())] = val
+            c[getattr(kernels, "C_W_" + name.upper())] = val
         self._write_table_grid(c)
         return c
 
     def _write_table_grid(self, c):
         a0, da, na, p0, dp, npnt = self._table.grid
-        c[K.C_TAB_A0] = a0
-        c[K.C_TAB_DA] = da
-        c[K.C_TAB_NA] = na
-        c[K.C_TAB_P0] = p0
-        c[K.C_TAB_DP] = dp
-        c[K.C_TAB_NP] = npnt
+        c[kernels.C_TAB_A0] = a0
+        c[kernels.C_TAB_DA] = da
+        c[kernels.C_TAB_NA] = na
+        c[kernels.C_TAB_P0] = p0
+        c[kernels.C_TAB_DP] = dp
+        c[kernels.C_TAB_NP] = npnt
 
     def _bounds(self):
-        b = np.zeros((2, K.NO))
+        """(3, NO): raw lower and upper bounds of each observed quantity (values are clipped
+        to them) and its scale (:func:`observation_scales`)."""
+        b = np.zeros((3, kernels.NO))
         lh = self.lhat
         rp = self.max_load_rate
         ra = max(self.max_tilt_rate, 1e-6)
@@ -272,22 +564,19 @@ class EnvConfig:
         common = [(0.0, pb), (-rp, rp), (0.0, _HALF_PI), (-ra, ra), (-lh, 1.0), (-4.0 - lh, 1.0),
                   (-2.0, 2.0), (-2 * math.pi, 2 * math.pi), (-20.0, 20.0), (-50.0, 50.0),
                   (-lh, 1.0), (-2.0, 2.0), (-10.0, 10.0)]
-        if self.task == "restabilize":
-            extra = [(0.0, pb), (0.0, 1.0), (0.0, 1e4)]
-        elif self.task == "tilt":
-            extra = [(0.0, _HALF_PI), (0.0, pb), (0.0, 1.0)]
-        else:
-            extra = [(0.0, 2.0), (0.0, 2.0), (-20.0, 20.0)]
+        extra = self.spec.extra_obs_bounds(pb)
         for i, (lo, hi) in enumerate(common + extra):
             b[0, i] = lo
             b[1, i] = hi
+        b[2] = observation_scales(self.task, max_load_rate=self.max_load_rate,
+                                  max_tilt_rate=self.max_tilt_rate,
+                                  reward_horizon=self.reward_horizon)
         return b
 
     def spaces(self):
         from gymnasium import spaces
 
-        obs = spaces.Box(self.bounds[0].astype(np.float32), self.bounds[1].astype(np.float32),
-                         dtype=np.float32)
+        obs = spaces.Box(self.obs_low, self.obs_high, dtype=np.float32)
         act = spaces.Box(-1.0, 1.0, shape=(self.action_dim,), dtype=np.float32)
         return obs, act
 
@@ -300,51 +589,72 @@ class EnvConfig:
         ``reference_period`` [T0] and ``reference_amplitude`` (a number or a range; Track),
         ``damping`` (a number or a range). Ranges are drawn uniformly. Returns a dict.
         """
-        options = {} if options is None else dict(options)
+        if not options:  # the fast path of every autoreset
+            return dict(alpha=self._draw(rng, self.alpha_range),
+                        reference_period=self._draw(rng, self.reference_period),
+                        reference_amplitude=self._draw(rng, self.reference_amplitude),
+                        damping=self.damping)
+        options = dict(options)
         allowed = {"alpha", "reference_period", "reference_amplitude", "damping"}
         for key in options:
             if key not in allowed:
                 raise ValueError(f"reset option {key!r} is not allowed; allowed: {sorted(allowed)}")
-        amax = self.alpha_max
         if "alpha" in options:
-            if self.task == "tilt":
-                a_lo, a_hi = _pair("alpha", options["alpha"], amax + 1e-9, _HALF_PI - 1e-6, "rad")
-            else:
-                from dynamics.quasistatic import ALPHA_MIN
-
-                a_lo, a_hi = _pair("alpha", options["alpha"], ALPHA_MIN, amax, "rad")
+            u_lo, u_hi = self.usable_alpha
+            if self.task == "tilt":  # the tilt range is fixed at construction
+                u_hi = self.tilt_hi
+            a_range = _pair("alpha", options["alpha"], u_lo, u_hi,
+                            f"rad (the usable tilts at q = {self.q:g})")
         else:
-            a_lo, a_hi = self.alpha_range
-        alpha = a_lo if a_hi == a_lo else float(rng.uniform(a_lo, a_hi))
+            a_range = self.alpha_range
+        alpha = self._draw(rng, a_range)
         per = (_pair("reference_period", options["reference_period"], 0.1, 1e4, "T0")
                if "reference_period" in options else self.reference_period)
-        period = per[0] if per[0] == per[1] else float(rng.uniform(*per))
+        period = self._draw(rng, per)
         amp = (_pair("reference_amplitude", options["reference_amplitude"], 0.01, 0.95)
                if "reference_amplitude" in options else self.reference_amplitude)
-        amplitude = amp[0] if amp[0] == amp[1] else float(rng.uniform(*amp))
+        amplitude = self._draw(rng, amp)
         dm = (_pair("damping", options["damping"], 0.0, 10.0) if "damping" in options
               else (self.damping, self.damping))
-        damping = dm[0] if dm[0] == dm[1] else float(rng.uniform(*dm))
+        damping = self._draw(rng, dm)
         return dict(alpha=alpha, reference_period=period, reference_amplitude=amplitude,
                     damping=damping)
 
+    @staticmethod
+    def _draw(rng, lo_hi):
+        """A uniform draw from ``(lo, hi)`` (``lo`` itself when ``lo == hi``: no draw).
+        ``lo + (hi - lo) u`` is how ``Generator.uniform`` draws, without its call cost."""
+        lo, hi = lo_hi
+        return lo if hi == lo else lo + (hi - lo) * rng.random()
+
     def apply_scene(self, cfg_row, scene):
-        """Write a drawn scene into one row of packed constants (tables grown if needed)."""
+        """Write a drawn scene into one row of packed constants: the tilt (held fixed for the
+        whole episode by the fixed-tilt tasks), the oracle's goal from the scene cache, the
+        reference and the damping (tables grown if needed)."""
         a = scene["alpha"]
         if self.task == "tilt":
-            lo, hi = self.tilt_lo, max(self.tilt_hi, a)
-            cfg_row[K.C_ALPHA_HI] = hi
+            lo, hi = self.tilt_lo, self.tilt_hi
         else:
             lo = hi = a
+        cfg_row[kernels.C_ALPHA_LO] = lo
+        cfg_row[kernels.C_ALPHA_HI] = hi
         if not self._table.covers(lo, hi):
             self._ensure_table(lo, hi)
             self._write_table_grid(cfg_row)
-        cfg_row[K.C_ALPHA_START] = a
-        cfg_row[K.C_ALPHA_TARGET] = a
-        cfg_row[K.C_REF_PERIOD] = scene["reference_period"]
-        cfg_row[K.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
-        cfg_row[K.C_DAMP] = scene["damping"]
-        cfg_row[K.C_DYP0 + 2] = scene["damping"]
+        goal, u2m, th_end = self.scene_goal(a)
+        if not math.isfinite(goal):
+            raise ValueError(f"alpha = {a:g} rad has no goal at q = {self.q:g}; allowed: the "
+                             f"usable tilts [{self.usable_alpha[0]:g}, "
+                             f"{self.usable_alpha[1]:g}] rad")
+        cfg_row[kernels.C_P_GOAL] = goal
+        cfg_row[kernels.C_U2_TRACK_MAX] = u2m
+        cfg_row[kernels.C_THETA_TRACK_MAX] = th_end
+        cfg_row[kernels.C_ALPHA_START] = a
+        cfg_row[kernels.C_ALPHA_TARGET] = a
+        cfg_row[kernels.C_REF_PERIOD] = scene["reference_period"]
+        cfg_row[kernels.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
+        cfg_row[kernels.C_DAMP] = scene["damping"]
+        cfg_row[kernels.C_DYP0 + 2] = scene["damping"]
 
     def model_arrays(self):
         m = self.rod_model
@@ -360,11 +670,52 @@ class EnvConfig:
                     validity_tol=self.validity_tol, reward_weights=dict(self.reward_weights))
 
 
+def check_action(action, shape):
+    """``action`` as a float64 array of exactly ``shape``, numeric and finite, or a
+    ``ValueError`` naming ``action`` (no reshaping, no truncation, no string parsing)."""
+    if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
+        total = float(action.sum())  # finite iff every entry is (else checked exactly)
+        if total - total == 0.0 or np.isfinite(action).all():
+            return action
+        raise ValueError(f"action = {action.tolist()} is not finite; allowed: finite values "
+                         "in [-1, 1] (values outside are clipped)")
+    if isinstance(action, (str, bytes, dict)):
+        raise ValueError(f"action = {action!r} is not allowed; allowed: an array of shape "
+                         f"{shape} of finite numbers (values outside [-1, 1] are clipped)")
+    arr = np.asarray(action)
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"action = {action!r} (dtype {arr.dtype}) is not numeric; allowed: an "
+                         f"array of shape {shape} of finite numbers")
+    if arr.shape != shape:
+        raise ValueError(f"action has shape {arr.shape}; allowed: {shape} (finite numbers, "
+                         "values outside [-1, 1] are clipped)")
+    arr = arr.astype(np.float64, copy=False)
+    if not np.isfinite(arr).all():
+        raise ValueError(f"action = {arr.tolist()} is not finite; allowed: finite values in "
+                         "[-1, 1] (values outside are clipped)")
+    return arr
+
+
+def _signature():
+    """``EnvConfig.__init__``'s signature from the argument tables (every task's arguments;
+    a task refuses the others' at run time), for tools that read it (training configs)."""
+    P = inspect.Parameter
+    params = [P("self", P.POSITIONAL_OR_KEYWORD), P("task", P.POSITIONAL_OR_KEYWORD)]
+    seen = dict(COMMON_ARGUMENTS)
+    for extra in TASK_ARGUMENTS.values():
+        seen.update(extra)
+    params += [P(name, P.KEYWORD_ONLY, default=default) for name, default in seen.items()]
+    return inspect.Signature(params)
+
+
+EnvConfig.__init__.__signature__ = _signature()
+
+
 def _make_info(info_row, outcome: int) -> dict:
     """The step's ``info``: every entry of the kernel's info row by name (``reward_<term>``
     for the reward terms, see :data:`envs._kernels.INFO_KEYS`) and the ``outcome`` name."""
-    d = dict(zip(K.INFO_KEYS, info_row.tolist()))
-    d["outcome"] = K.OUTCOME_NAMES[outcome]
+    d = dict(zip(kernels.INFO_KEYS, info_row.tolist()))
+    d["outcome"] = kernels.OUTCOME_NAMES[outcome]
     return d
 
 
@@ -383,6 +734,17 @@ class RodSleeveEnv(_import_gym().Env):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
     task = "restabilize"
 
+    @property
+    def time_limit(self) -> float:
+        """The step count at which ``info["outcome"]`` reads ``"truncated"``: the registered
+        ``max_episode_steps`` of the task (the env cannot see a ``TimeLimit`` wrapper; set
+        ``env.unwrapped.time_limit`` when overriding ``max_episode_steps`` in ``make``)."""
+        return self._time_limit
+
+    @time_limit.setter
+    def time_limit(self, steps):
+        self._time_limit = check_int("time_limit", steps, 1)
+
     def __init__(self, render_mode: str | None = None, **kwargs):
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
@@ -392,15 +754,24 @@ class RodSleeveEnv(_import_gym().Env):
         self.observation_space, self.action_space = cfg.spaces()
         self._cfg = cfg.cfg_template.copy()
         self._est = np.zeros(cfg.n_est)
-        self._obs = np.zeros(K.NO, dtype=np.float32)
-        self._info = np.zeros(K.NI)
+        self._obs = np.zeros(kernels.NO, dtype=np.float32)
+        self._info = np.zeros(kernels.NI)
         self._act = np.zeros(2)
         self._tab = cfg.table.tab
         self._bounds = cfg.bounds
         if cfg.dynamic:
             self._margs = cfg.model_arrays()
             self._work = np.zeros(cfg.work_size)
-        self._outcome = K.OUTCOME_INVALID  # until reset
+        self._outcome = kernels.OUTCOME_INVALID  # until reset
+        self._steps = 0
+        from . import MAX_EPISODE_STEPS
+
+        self._time_limit = MAX_EPISODE_STEPS.get(f"RodSleeve/{self.task.capitalize()}-v0",
+                                                 math.inf)
+        self._no_draws = np.zeros(1)
+        self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
+        self._delay_slot = 0
+        self._noisy = bool(cfg.observation_noise.any())
         self._renderer = None
         self.scene = None
 
@@ -408,63 +779,93 @@ class RodSleeveEnv(_import_gym().Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        self.scene = cfg.draw_scene(self.np_random, options)
-        self._cfg[:] = cfg.cfg_template
-        cfg.apply_scene(self._cfg, self.scene)
-        self._tab = cfg.table.tab
-        rc = K.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs, self._info)
-        if rc != 0:
-            raise ValueError(f"the scene {self.scene} has no restabilized goal at q = {cfg.q:g} "
-                             "(the oracle found no straight equilibrium on the high branch)")
-        self._outcome = K.OUTCOME_RUNNING
+        if not options:  # the fast path: draws and goal in the kernel
+            self._tab = cfg.table.tab
+            draws = self.np_random.random(cfg.n_draws) if cfg.n_draws else self._no_draws
+            rc = kernels.reset_drawn(cfg.cfg_template, cfg.scene_goals, draws, self._cfg, self._est,
+                               self._tab, self._bounds, self._obs, self._info)
+            c = self._cfg
+            self.scene = dict(alpha=float(c[kernels.C_ALPHA_START]),
+                              reference_period=float(c[kernels.C_REF_PERIOD]),
+                              reference_amplitude=float(c[kernels.C_REF_AMP_FRACTION]),
+                              damping=cfg.damping)
+        else:
+            self.scene = cfg.draw_scene(self.np_random, options)
+            self._cfg[:] = cfg.cfg_template
+            cfg.apply_scene(self._cfg, self.scene)
+            self._tab = cfg.table.tab
+            rc = kernels.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs,
+                               self._info)
+        if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
+            raise RuntimeError(f"the scene {self.scene} has no goal at q = {cfg.q:g}")
+        self._outcome = kernels.OUTCOME_RUNNING
+        self._steps = 0
+        if self._delay is not None:
+            self._delay[:] = 0.0
+            self._delay_slot = 0
+        if self._noisy:
+            self._add_noise(self._obs)
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), self._reset_info()
 
     def _reset_info(self):
-        return dict(p_goal=float(self._cfg[K.C_P_GOAL]), alpha=float(self._cfg[K.C_ALPHA_START]),
-                    p_max=float(self._cfg[K.C_P_MAX]), scene=dict(self.scene),
+        return dict(p_goal=float(self._cfg[kernels.C_P_GOAL]),
+                    alpha=float(self._cfg[kernels.C_ALPHA_START]),
+                    p_max=float(self._cfg[kernels.C_P_MAX]), scene=dict(self.scene),
                     model=self.config.model_kind, n_modes=self.config.model_modes)
 
     def step(self, action):
+        cfg = self.config
         a = self._act
-        try:
-            a[0] = action[0]
-            if self.config.action_dim == 2:
-                a[1] = action[1]
-        except (TypeError, IndexError):
-            a_arr = np.asarray(action, dtype=float).reshape(-1)
-            if a_arr.size != self.config.action_dim:
-                raise ValueError(f"action has {a_arr.size} entries; allowed: "
-                                 f"{self.config.action_dim} in [-1, 1]") from None
-            a[:a_arr.size] = a_arr
-        if not (math.isfinite(a[0]) and math.isfinite(a[1])):
-            raise ValueError(f"action = {action!r} is not finite; allowed: finite values in "
-                             "[-1, 1] (values outside are clipped)")
-        if self._outcome != K.OUTCOME_RUNNING:
+        a[:cfg.action_dim] = check_action(action, (cfg.action_dim,))
+        if self._outcome == kernels.OUTCOME_INVALID:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        if self._outcome != kernels.OUTCOME_RUNNING:
             raise RuntimeError("step() called on a finished episode; call reset() first")
-        if self.config.dynamic:
-            out = K.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+        if self._delay is not None:  # apply the action given action_delay steps ago
+            slot = self._delay_slot
+            a_new = a.copy()
+            a[:] = self._delay[slot]
+            self._delay[slot] = a_new
+            self._delay_slot = (slot + 1) % cfg.action_delay
+        if cfg.adaptive:
+            out = kernels.step_auto(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+                              cfg.projection, self._work, self._obs, self._info)
+        elif cfg.dynamic:
+            out = kernels.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
                              self._work, self._obs, self._info)
         else:
-            out = K.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
+            out = kernels.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
                             self._info)
         self._outcome = out
+        self._steps += 1
+        if self._noisy:
+            self._add_noise(self._obs)
+        info = _make_info(self._info, out)
+        if out == kernels.OUTCOME_RUNNING and self._steps >= self._time_limit:
+            info["outcome"] = kernels.OUTCOME_NAMES[kernels.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
-        return (self._obs.copy(), float(self._info[K.I_REWARD]), out != K.OUTCOME_RUNNING,
-                False, _make_info(self._info, out))
+        return (self._obs.copy(), float(self._info[kernels.I_REWARD]),
+                out != kernels.OUTCOME_RUNNING,
+                False, info)
+
+    def _add_noise(self, obs):
+        noise = self.np_random.normal(0.0, 1.0, kernels.NO) * self.config.observation_noise
+        np.clip(obs + noise, self.config.obs_low, self.config.obs_high, out=noise)
+        obs[:] = noise
 
     # ------------------------------------------------------------------ state access
     @property
     def outcome(self) -> str:
         """``running``, ``success`` or a failure name (``ejected``, ``jumped``,
         ``fully_inserted``, ``diverged``, ``quasistatic_invalid``)."""
-        return K.OUTCOME_NAMES[self._outcome]
+        return kernels.OUTCOME_NAMES[self._outcome]
 
     @property
     def time(self) -> float:
-        return float(self._est[K.E_T])
+        return float(self._est[kernels.E_T])
 
     def get_state(self) -> dict:
         """A copy of the full episode state (for rendering and for restoring)."""
@@ -473,10 +874,12 @@ class RodSleeveEnv(_import_gym().Env):
     def quasistatic_state(self) -> np.ndarray:
         from dynamics.quasistatic import QS_STATE_SIZE
 
-        return self._est[K.E_QS:K.E_QS + QS_STATE_SIZE].copy()
+        return self._est[kernels.E_QS:kernels.E_QS + QS_STATE_SIZE].copy()
 
     def model_state(self) -> np.ndarray | None:
-        return self._est[K.E_DYN:].copy() if self.config.dynamic else None
+        """The Ritz model's packed state (``None`` for the quasistatic fidelity; with
+        ``model="auto"`` it is meaningful only while ``info["dynamic_active"]``)."""
+        return self._est[kernels.E_DYN:].copy() if self.config.dynamic else None
 
     # ------------------------------------------------------------------ rendering
     def render(self):

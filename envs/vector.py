@@ -29,8 +29,8 @@ from gymnasium.vector.utils import batch_space
 
 from dynamics.validation import check_int
 
-from . import _kernels as K
-from .base import EnvConfig
+from . import _kernels as kernels
+from .base import EnvConfig, check_action
 
 __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
 
@@ -66,8 +66,8 @@ class RodSleeveVectorEnv(VectorEnv):
         B = self.num_envs
         self._cfg = np.tile(cfg.cfg_template, (B, 1))
         self._est = np.zeros((B, cfg.n_est))
-        self._obs = np.zeros((B, K.NO), dtype=np.float32)
-        self._info = np.zeros((B, K.NI))
+        self._obs = np.zeros((B, kernels.NO), dtype=np.float32)
+        self._info = np.zeros((B, kernels.NI))
         self._act = np.zeros((B, 2))
         self._outcome = np.zeros(B, dtype=np.int64)
         self._steps = np.zeros(B, dtype=np.int64)
@@ -83,6 +83,10 @@ class RodSleeveVectorEnv(VectorEnv):
         self._randomized = (cfg.alpha_range[0] != cfg.alpha_range[1]
                             or cfg.reference_period[0] != cfg.reference_period[1]
                             or cfg.reference_amplitude[0] != cfg.reference_amplitude[1])
+        self._draws = np.zeros((B, max(cfg.n_draws, 1)))
+        self._delay = np.zeros((B, cfg.action_delay, 2)) if cfg.action_delay else None
+        self._delay_slot = 0
+        self._noisy = bool(cfg.observation_noise.any())
         self._renderer = None
 
     # ------------------------------------------------------------------ seeding and scenes
@@ -105,8 +109,17 @@ class RodSleeveVectorEnv(VectorEnv):
         a range is randomized or reset options were given."""
         cfg = self.config
         rows = np.flatnonzero(mask)
-        self._cfg[rows] = cfg.cfg_template
-        if self._randomized or self._options:
+        parallel = rows.size >= _PARALLEL_FROM
+        if not self._options:  # the fast path: draws in Python, the scene in the kernel
+            if cfg.n_draws:
+                for i in rows:  # one draw per new episode, from the sub-env's generator
+                    self._draws[i] = self._rngs[i].random(cfg.n_draws)
+            self._tab = cfg.table.tab
+            reset = kernels.reset_drawn_parallel if parallel else kernels.reset_drawn_serial
+            reset(mask, cfg.cfg_template, cfg.scene_goals, self._draws, self._cfg, self._est,
+                  self._tab, self._bounds, self._obs, self._info, self._outcome)
+        else:
+            self._cfg[rows] = cfg.cfg_template
             for i in rows:  # one draw per new episode (not per step)
                 scene = cfg.draw_scene(self._rngs[i], self._options)
                 cfg.apply_scene(self._cfg[i], scene)
@@ -114,18 +127,24 @@ class RodSleeveVectorEnv(VectorEnv):
                 self._tab = cfg.table.tab
                 for i in range(self.num_envs):
                     cfg._write_table_grid(self._cfg[i])
-        else:
-            scene = cfg.draw_scene(self._rngs[0], None)  # draws nothing: fixed scene
-            for i in rows[:1]:
-                cfg.apply_scene(self._cfg[i], scene)
-            self._cfg[rows] = self._cfg[rows[0]]
-        K.reset_batch(mask, self._cfg, self._est, self._tab, self._bounds, self._obs,
-                      self._info, self._outcome)
+            reset = kernels.reset_rows_parallel if parallel else kernels.reset_rows_serial
+            reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
+                  self._outcome)
         bad = mask & (self._outcome != 0)
-        if bad.any():
-            raise ValueError("a drawn scene has no restabilized goal (the oracle found no "
-                             "straight equilibrium on the high branch)")
+        if bad.any():  # not reached: EnvConfig refuses scenes without a goal
+            raise RuntimeError("a drawn scene has no goal")
         self._steps[mask] = 0
+        if self._delay is not None:
+            self._delay[mask] = 0.0
+        if self._noisy:
+            for i in rows:
+                self._add_noise(i)
+
+    def _add_noise(self, i):
+        """Observation noise of sub-env ``i`` from its own generator (as the single env)."""
+        cfg = self.config
+        noise = self._rngs[i].normal(0.0, 1.0, kernels.NO) * cfg.observation_noise
+        self._obs[i] = np.clip(self._obs[i] + noise, cfg.obs_low, cfg.obs_high)
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
@@ -140,53 +159,66 @@ class RodSleeveVectorEnv(VectorEnv):
         return self._obs.copy(), self._infos(reset=True)
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float64)
+        if self._rngs is None:
+            raise RuntimeError("step() called before reset(); call reset() first")
         dim = self.config.action_dim
-        if a.shape != (self.num_envs, dim):
-            a = a.reshape(self.num_envs, dim) if a.size == self.num_envs * dim else None
-            if a is None:
-                raise ValueError(f"actions have shape {np.shape(actions)}; allowed: "
-                                 f"({self.num_envs}, {dim})")
-        if not np.isfinite(a).all():
-            raise ValueError("actions contain NaN or infinite entries; allowed: finite values "
-                             "in [-1, 1] (values outside are clipped)")
+        a = check_action(actions, (self.num_envs, dim))
         self._act[:, :dim] = a
         ar = self._autoreset
         if ar.any():
             self._reset_rows(ar)
         self._skip[:] = ar
-        if self.config.dynamic:
-            step = K.step_dyn_batch if self.num_envs >= _PARALLEL_FROM else K.step_dyn_rows
+        if self._delay is not None:  # apply the actions given action_delay steps ago
+            slot = self._delay_slot
+            given = self._act.copy()
+            self._act[:] = self._delay[:, slot]
+            self._delay[:, slot] = given
+            self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
+            self._delay_slot = (slot + 1) % self.config.action_delay
+        if self.config.adaptive:
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_auto_batch if parallel else kernels.step_auto_rows
+            step(self._act, self._cfg, self._est, self._tab, self._bounds, *self._margs,
+                 self.config.projection, self._work, self._obs, self._info, self._outcome,
+                 self._skip)
+        elif self.config.dynamic:
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_dyn_batch if parallel else kernels.step_dyn_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
                              *self._margs, self._work, self._obs, self._info, self._outcome,
                              self._skip)
         else:
-            step = K.step_qs_batch if self.num_envs >= _PARALLEL_FROM else K.step_qs_rows
+            parallel = self.num_envs >= _PARALLEL_FROM
+            step = kernels.step_qs_batch if parallel else kernels.step_qs_rows
             step(self._act, self._cfg, self._est, self._tab, self._bounds,
                             self._obs, self._info, self._outcome, self._skip)
         self._steps += 1
-        terminated = self._outcome != K.OUTCOME_RUNNING
+        terminated = self._outcome != kernels.OUTCOME_RUNNING
         if self.max_episode_steps is not None:
             truncated = (self._steps >= self.max_episode_steps) & ~terminated
         else:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
-        rewards = self._info[:, K.I_REWARD].copy()
+        rewards = self._info[:, kernels.I_REWARD].copy()
         rewards[ar] = 0.0
         terminated[ar] = False
         truncated[ar] = False
         self._steps[ar] = 0
         self._outcome[ar] = 0
         self._autoreset = terminated | truncated
-        return self._obs.copy(), rewards, terminated, truncated, self._infos(reset=False,
-                                                                             fresh=ar)
+        if self._noisy:
+            for i in np.flatnonzero(~ar):
+                self._add_noise(i)
+        infos = self._infos(reset=False, fresh=ar)
+        infos["outcome"][truncated] = kernels.OUTCOME_TRUNCATED
+        return self._obs.copy(), rewards, terminated, truncated, infos
 
     def _infos(self, reset: bool, fresh=None) -> dict:
         columns = self._info.T.copy()  # one copy; each key a contiguous row of it
-        info = dict(zip(K.INFO_KEYS, columns))
+        info = dict(zip(kernels.INFO_KEYS, columns))
         out = self._outcome.copy()
         info["outcome"] = out
         if reset or fresh is not None and fresh.any():
-            info["p_goal"] = self._cfg[:, K.C_P_GOAL].copy()
+            info["p_goal"] = self._cfg[:, kernels.C_P_GOAL].copy()
         every = np.ones(self.num_envs, dtype=np.bool_)  # every env has every key
         for key in list(info):
             info["_" + key] = every

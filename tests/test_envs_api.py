@@ -118,7 +118,7 @@ def test_nan_action_and_bad_shapes():
     vec = gymnasium.make_vec("RodSleeve/Restabilize-v0", num_envs=2, model="quasistatic",
                              vectorization_mode="vector_entry_point")
     vec.reset(seed=0)
-    with pytest.raises(ValueError, match="NaN"):
+    with pytest.raises(ValueError, match="action .*not finite"):
         vec.step(np.array([[0.1], [np.nan]]))
 
 
@@ -155,7 +155,8 @@ def test_bad_reset_options():
     with pytest.raises(ValueError, match="alpha"):
         env.reset(options={"alpha": math.radians(40.0)})
     obs, info = env.reset(seed=0, options={"alpha": 0.3})
-    assert obs[2] == pytest.approx(0.3, abs=1e-7) and info["alpha"] == 0.3
+    scale = env.unwrapped.config.obs_scale[2]
+    assert obs[2] * scale == pytest.approx(0.3, abs=1e-7) and info["alpha"] == 0.3
 
 
 def test_reward_terms_in_info_sum_to_reward():
@@ -225,5 +226,6 @@ def test_auto_picks_the_cheapest_model_within_tolerance(monkeypatch):
     c = pick(1e-3)
     assert (c.n_modes, c.substep_scale, c.error) == (4, 0.05, 3e-4)  # worst scene counts
     assert pick(1e-5).kind == "reference"
+    # model="auto" is the adaptive model; its dynamic part is the cheapest dynamic row
     env = gymnasium.make("RodSleeve/Restabilize-v0", model="auto", tolerance=0.05)
-    assert env.unwrapped.config.model_kind == "modal" and env.unwrapped.config.model_modes == 3
+    assert env.unwrapped.config.model_kind == "auto" and env.unwrapped.config.model_modes == 3
