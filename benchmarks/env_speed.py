@@ -23,12 +23,12 @@ __all__ = ["bench", "main"]
 
 def _make_loops():
     from dynamics.model import RodModel
-    from envs import _kernels as K
+    from envs import _kernels as kernels
 
     @numba.njit
     def loop_qs(n, action, cfg, est, tab, bounds, obs, info, est0):
         for i in range(n):
-            out = K.step_qs(action, cfg, est, tab, bounds, obs, info)
+            out = kernels.step_qs(action, cfg, est, tab, bounds, obs, info)
             if out != 0:
                 est[:] = est0
         return 0
@@ -38,7 +38,7 @@ def _make_loops():
                  obs, info, est0):
         model = RodModel(xi, w, integ, phi, dphi, ptip, st)
         for i in range(n):
-            out = K.step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+            out = kernels.step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
             if out != 0:
                 est[:] = est0
         return 0

@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from . import _kernels as K
+from . import _kernels as kernels
 
 __all__ = ["SB3VecEnv", "make_sb3_vec_env"]
 
@@ -111,8 +111,8 @@ class SB3VecEnv(VecEnv):
         dones = np.asarray(term | trunc)
         infos = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones):
-            d = {key: float(info[key][i]) for key in K.INFO_KEYS}
-            d["outcome"] = K.OUTCOME_NAMES[int(info["outcome"][i])]
+            d = {key: float(info[key][i]) for key in kernels.INFO_KEYS}
+            d["outcome"] = kernels.OUTCOME_NAMES[int(info["outcome"][i])]
             d["terminal_observation"] = obs[i].copy()
             d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
             d["is_success"] = d["outcome"] == "success"

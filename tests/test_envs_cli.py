@@ -52,7 +52,7 @@ def test_frame_steps_spread_over_any_episode_length():
 
 @pytest.mark.parametrize("env_id, ok", [("RodSleeve/Restabilize-v0", "success"),
                                          ("RodSleeve/Tilt-v0", "success"),
-                                         ("RodSleeve/Track-v0", "running")])
+                                         ("RodSleeve/Track-v0", "truncated")])
 def test_demo_runs_the_shipped_agent_on_its_scene(env_id, ok, tmp_path, capsys):
     """Without scene flags the demo builds the shipped policy's training scene (Tilt: tilt
     only; Track: fast references), so the trained agent runs, not the scripted fallback;

@@ -115,7 +115,7 @@ def rollout(
     ``progress``: a tqdm-like bar, advanced by rows x steps (``rows * max_episode_steps``
     in all)."""
     import envs
-    from envs import _kernels as K
+    from envs import _kernels as kernels
 
     from .wrappers import BatchDelayNoise
 
@@ -171,7 +171,7 @@ def rollout(
             progress.update(n * (max_steps - done_steps))
     names = []
     for o, to in zip(outcome, timeout):
-        names.append("timeout" if to else K.OUTCOME_NAMES[int(o)])
+        names.append("timeout" if to else kernels.OUTCOME_NAMES[int(o)])
     if trace is not None:
         trace = {k: np.array(v) for k, v in trace.items()}
     return EpisodeBatch(

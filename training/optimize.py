@@ -111,7 +111,7 @@ def run_schedule(env_id, env_kwargs, options, actions, seeds, time_cap, tail=1.0
     import gymnasium
 
     import envs
-    from envs import _kernels as K
+    from envs import _kernels as kernels
 
     seeds = [int(s) for s in seeds]
     B, n_steps = actions.shape
@@ -119,7 +119,9 @@ def run_schedule(env_id, env_kwargs, options, actions, seeds, time_cap, tail=1.0
     venv = gymnasium.make_vec(env_id, num_envs=B * E, vectorization_mode="vector_entry_point",
                               **env_kwargs)
     n = B * E
-    dt = venv.unwrapped.config.dt if hasattr(venv, "unwrapped") else venv.config.dt
+    config = venv.unwrapped.config if hasattr(venv, "unwrapped") else venv.config
+    dt = config.dt
+    scale = config.obs_scale  # observations are physical values / scale
     cap = min(int(math.ceil(time_cap / dt)), envs.MAX_EPISODE_STEPS[env_id])
     try:
         venv.reset(seed=seeds * B, options=options or None)
@@ -130,13 +132,14 @@ def run_schedule(env_id, env_kwargs, options, actions, seeds, time_cap, tail=1.0
         dev = np.zeros(n)
         n_dev = 0
         rows = np.repeat(np.arange(B), E)
-        success = K.OUTCOME_NAMES.index("success")
+        success = int(kernels.Outcome.SUCCESS)
         for k in range(cap):
             a = actions[rows, k] if k < n_steps else np.full(n, float(tail))
             obs, _, term, trunc, info = venv.step(a.reshape(n, 1))
             live = ~done
             if k >= n_steps:
-                d = np.hypot(obs[:, 4] - obs[:, 10], obs[:, 6] - obs[:, 11])
+                raw = obs * scale
+                d = np.hypot(raw[:, 4] - raw[:, 10], raw[:, 6] - raw[:, 11])
                 dev[live] += d[live]
                 n_dev += 1
             new = (term | trunc) & live
