@@ -40,6 +40,7 @@ import numba
 import numpy as np
 
 from dynamics import _closed_form as cf
+from dynamics import integrators as ig
 from dynamics import quasistatic as qs
 from dynamics.integrators import step_rod
 from dynamics.model import RodModel, _static_newton, energies, tip_position
@@ -752,13 +753,13 @@ def _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, stri
 
 @numba.njit(cache=True)
 def _dyn_outcome(status):
-    if status == 0:
+    if status == ig.STATUS_OK:
         return OUTCOME_RUNNING
-    if status == 1:
+    if status == ig.STATUS_FULLY_INSERTED:
         return OUTCOME_FULLY_INSERTED
-    if status == 2:
+    if status == ig.STATUS_EJECTED:
         return OUTCOME_EJECTED
-    if status == 3 or status == 4:
+    if status == ig.STATUS_DIVERGED or status == ig.STATUS_SOLVE_FAILED:
         return OUTCOME_DIVERGED
     return OUTCOME_INVALID
 
