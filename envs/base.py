@@ -79,7 +79,7 @@ def _pair(name, value, low, high, unit=""):
 #: keyword, or one of another task, is refused (``ValueError``).
 COMMON_ARGUMENTS = dict(
     q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05, model="modal", n_modes=4,
-    tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
+    time_tol=1e-3, tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
     hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
     reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
 TASK_ARGUMENTS = {name: dict(spec.arguments) for name, spec in TASKS.items()}
@@ -94,6 +94,8 @@ ARGUMENT_DOCS = {
     "dt": ("(0, 1] T0", "control step"),
     "model": ("quasistatic|modal|reference|auto", "fidelity (auto: adaptive)"),
     "n_modes": ("1..32", "modes of the modal model"),
+    "time_tol": ("0 or [1e-12, 0.1] lbar/T0",
+                 "error control of modal / auto's dynamic part; 0: fixed substeps"),
     "tolerance": ("> 0 lbar", "tip error the dynamic part of model='auto' must meet"),
     "max_load_rate": ("(0, 100] 1/T0", "load rate at a = 1"),
     "reward_weights": ("dict", "weights overriding the defaults (keys: the reward terms)"),
@@ -268,6 +270,10 @@ class EnvConfig:
         self.dt = _real("dt", args["dt"], 0.0, 1.0, low_open=True, unit="T0")
         self.model = check_choice("model", args["model"], MODELS)
         self.n_modes = check_int("n_modes", args["n_modes"], 1, 32)
+        self.time_tol = _real("time_tol", args["time_tol"], 0.0, 0.1, unit="lbar/T0")
+        if 0.0 < self.time_tol < 1e-12:
+            raise ValueError(f"time_tol = {self.time_tol!r} lbar/T0 is not allowed; allowed: 0 "
+                             "(fixed substeps) or [1e-12, 0.1]")
         self.tolerance = _real("tolerance", args["tolerance"], 0.0, low_open=True, unit="lbar")
         self.max_load_rate = _real("max_load_rate", args["max_load_rate"], 0.0, 100.0,
                                    low_open=True, unit="1/T0")
@@ -367,12 +373,15 @@ class EnvConfig:
         self.reward_weights = w
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
+        #: the error control of the Ritz model (0: fixed substeps; model="reference" is fixed)
+        self.model_time_tol = (self.time_tol if self.model_kind in ("modal", "auto") else 0.0)
         self.dynamic = self.model_kind != "quasistatic"
         self.adaptive = self.model_kind == "auto"
         if self.dynamic:
             from dynamics.model import make_model, make_work, state_size
 
-            self.rod_model = make_model(self.model_modes, substep_scale=self.substep_scale)
+            self.rod_model = make_model(self.model_modes, substep_scale=self.substep_scale,
+                                        time_tol=self.model_time_tol)
             self.n_dyn = state_size(self.model_modes)
             self.work_size = make_work(self.rod_model).shape[0]
             self.projection = _modal_projection(self.rod_model)
@@ -664,7 +673,7 @@ class EnvConfig:
         return dict(task=self.task, q=self.q, alpha=self.alpha, alpha_max=self.alpha_max,
                     lhat=self.lhat, damping=self.damping, dt=self.dt, model=self.model_kind,
                     n_modes=self.model_modes, substep_scale=self.substep_scale,
-                    max_load_rate=self.max_load_rate, max_tilt_rate=self.max_tilt_rate,
+                    time_tol=self.model_time_tol, max_load_rate=self.max_load_rate, max_tilt_rate=self.max_tilt_rate,
                     tilt_range=(self.tilt_lo, self.tilt_hi), straight_tol=self.straight_tol,
                     settle_tol=self.settle_tol, hold_time=self.hold_time,
                     validity_tol=self.validity_tol, reward_weights=dict(self.reward_weights))

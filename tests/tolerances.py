@@ -214,3 +214,8 @@ ENV_AUTO_START_VS_QUASISTATIC = 5e-3
 #: the per-scene cache of the goal load against the oracle at the drawn tilt (linear
 #: interpolation on a 0.01 deg grid; measured below 1e-8).
 ENV_SCENE_CACHE_GOAL = 1e-7
+
+# --- error-controlled env model (issue 11, env side) ----------------------------------------
+#: bang-bang open-loop load pulses on Restabilize: restabilize time of the default env model
+#: against model="reference", relative (the issue's 5 %)
+ENVERR_RESTABILIZE_TIME_REL = 0.05

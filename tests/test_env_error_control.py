@@ -1,0 +1,109 @@
+"""The envs' default dynamic model is error-controlled (issue 11, env side): the keyword
+``time_tol``, the old fixed substeps behind ``time_tol=0`` (bit for bit with the values recorded
+before the change), determinism, and a bang-bang open-loop load schedule that gives the same
+outcome and restabilize time on the default model and on ``model="reference"``."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import gymnasium
+import numpy as np
+import pytest
+
+import envs  # noqa: F401
+from dynamics.model import SET_SUBSTEP_SCALE, SET_TIME_TOL
+from envs.base import EnvConfig
+from tests.tolerances import ENVERR_RESTABILIZE_TIME_REL
+
+FIXED_GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_envs_fixed_substeps.json"
+
+
+@pytest.mark.parametrize("model,expected", [("modal", 1e-3), ("auto", 1e-3), ("reference", 0.0)])
+def test_default_dynamic_models_use_the_error_control(model, expected):
+    cfg = EnvConfig("restabilize", model=model)
+    assert cfg.rod_model.settings[SET_TIME_TOL] == expected
+    assert cfg.describe()["time_tol"] == expected
+
+
+def test_time_tol_keyword_and_its_errors():
+    cfg = EnvConfig("restabilize", time_tol=1e-4)
+    assert cfg.rod_model.settings[SET_TIME_TOL] == 1e-4
+    fixed = EnvConfig("restabilize", time_tol=0.0)
+    assert fixed.rod_model.settings[SET_TIME_TOL] == 0.0
+    assert fixed.rod_model.settings[SET_SUBSTEP_SCALE] == 0.3
+    for bad in (-1e-3, 0.2, 1e-13, float("nan"), "1e-3"):
+        with pytest.raises(ValueError, match="time_tol"):
+            EnvConfig("restabilize", time_tol=bad)
+
+
+def _rollout(task, model, **kw):
+    """As tests/test_golden_envs.py's rollout, with env keywords."""
+    env = gymnasium.make(f"RodSleeve/{task}-v0", model=model, **kw)
+    rng = np.random.default_rng(3)
+    obs, _ = env.reset(seed=3)
+    rec = {"obs": [obs.astype(float).tolist()], "reward": [], "terminated": [], "info": []}
+    for _ in range(25):
+        a = rng.uniform(-0.2, 0.6, env.action_space.shape).astype(np.float32)
+        obs, r, te, tr, info = env.step(a)
+        rec["obs"].append(obs.astype(float).tolist())
+        rec["reward"].append(float(r))
+        rec["terminated"].append(bool(te))
+        rec["info"].append({k: (v if isinstance(v, str) else float(v))
+                            for k, v in sorted(info.items())
+                            if isinstance(v, (str, float, int, np.floating))})
+        if te or tr:
+            break
+    env.close()
+    return json.loads(json.dumps(rec))
+
+
+@pytest.mark.parametrize("key", sorted(json.loads(FIXED_GOLDEN.read_text())))
+def test_time_tol_zero_is_the_old_fixed_substep_model_bit_for_bit(key):
+    """``time_tol=0``: the rollouts recorded in tests/data/golden_envs.json before the error
+    control became the env default (copied to golden_envs_fixed_substeps.json)."""
+    task, model = key.split("/")
+    golden = json.loads(FIXED_GOLDEN.read_text())[key]
+    assert _rollout(task, model, time_tol=0.0) == golden
+
+
+def test_the_default_model_is_deterministic_and_differs_from_the_fixed_one():
+    a = _rollout("Restabilize", "modal")
+    assert a == _rollout("Restabilize", "modal")
+    assert a != _rollout("Restabilize", "modal", time_tol=0.0)
+
+
+def pulse_schedule(model, k, period, seed=0, **kw):
+    """Bang-bang open loop on Restabilize: full load rate (a = 1) for the first ``k`` steps
+    of every ``period`` steps, zero otherwise, to the end of the episode (the load saturates
+    at p_max). Returns ``(outcome, restabilize_time [T0], steps)``."""
+    env = gymnasium.make("RodSleeve/Restabilize-v0", model=model, **kw)
+    env.reset(seed=seed)
+    on = np.array([1.0], np.float32)
+    off = np.array([0.0], np.float32)
+    i = 0
+    while True:
+        _, _, te, tr, info = env.step(on if i % period < k else off)
+        i += 1
+        if te or tr:
+            break
+    env.close()
+    return info["outcome"], float(info["restabilize_time"]), i
+
+
+#: Found by a search over k = 1..8 full-rate steps every 17, 34 or 69 steps (a quarter, half
+#: and the whole axial period 2 pi sqrt((1 + lhat)/k_hat) = 3.44 T0 = 69 steps at the
+#: defaults), see docs/dynamics.md section 8: the schedules that restabilize on the default
+#: model. k = 4 every 34 steps restabilizes too, but the default N = 4 misses the reference by
+#: 5.3 % there (67.35 against 63.95 T0; 67.35 at time_tol 1e-4 as well: modal truncation, not
+#: time stepping); N = 6 meets it (63.95).
+PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {"n_modes": 6})]
+
+
+@pytest.mark.parametrize("k,period,kw", PULSES)
+def test_bang_bang_pulses_restabilize_alike_on_default_and_reference(k, period, kw):
+    out_d, t_d, _ = pulse_schedule("modal", k, period, **kw)
+    out_r, t_r, _ = pulse_schedule("reference", k, period)
+    assert out_d == out_r == "success"
+    assert abs(t_d - t_r) <= ENVERR_RESTABILIZE_TIME_REL * t_r, (t_d, t_r)
