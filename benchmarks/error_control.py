@@ -9,8 +9,10 @@ Prints, for each hard scene kind, the exit/tip error [lbar] against the converge
   includes every run of the N selection),
 - tol 1e-2 and 1e-4 (N chosen the same way),
 - the old fixed defaults (N = 3 and N = 4, substeps h <= 0.3 L^2).
-Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 and 6
-and, in the same run, at the old fixed substeps. Timings: best of 3 repeats.
+Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 (the
+env default) and 6, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
+and, in the same run, at the old fixed substeps, with the work per env step. Timings: best of
+3 repeats (5 for the standard scene).
 """
 
 from __future__ import annotations
@@ -79,20 +81,23 @@ def standard_scene_speed(repeats=5):
     ctrl = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], np.full(K, A20), np.full(K, A20)]))
     prm = m.make_params(0.3, 0.5, 0.05)
     out = []
-    for label, N, kw in [("tol 1e-3, N=4", 4, dict(time_tol=1e-3)),
+    for label, N, kw in [("tol 1e-3, N=4 (env default)", 4, dict(time_tol=1e-3)),
                          ("tol 1e-3, N=6", 6, dict(time_tol=1e-3)),
+                         ("tol 1e-1, N=4 (1 pair/step)", 4, dict(time_tol=1e-1)),
                          ("old fixed s=0.3, N=4", 4, dict())]:
         mod = m.make_model(N, **kw)
         work = m.make_work(mod)
         S = np.zeros((K + 1, m.state_size(N)))
-        info = np.zeros(3)
+        info = np.zeros((K, 8))
         best = 1e300
         for _ in range(repeats):
             st = np.zeros(m.state_size(N))
             t0 = time.perf_counter()
-            ig.rollout(st, ctrl, prm, dt, mod, work, S, info)
+            ig.rollout_diagnostics(st, ctrl, prm, dt, mod, work, S, info)
             best = min(best, time.perf_counter() - t0)
-        out.append((label, K / best, info[1] / K))
+        out.append((label, K / best, info[:, ig.INFO_SUBSTEPS].mean(),
+                    info[:, ig.INFO_HALVINGS].mean(), info[:, ig.INFO_NEWTON].mean(),
+                    info[:, ig.INFO_JACOBIANS].mean()))
     return out
 
 
@@ -103,8 +108,10 @@ def main(argv=None):
     reps = 1 if args.quick else 3
     print("standard scene (q 0.3, alpha 20 deg, lhat 0.5, c 0.05, ramp 0 -> 0.9 over 20 T0, "
           "dt 0.05), single rod:")
-    for label, sps, subs in standard_scene_speed(2 if args.quick else 5):
-        print(f"  {label:24s} {sps:10.0f} env steps/s   {subs:5.2f} substeps/step")
+    print("  (per env step: accepted substeps, rejected pairs, Newton sweeps, Newton matrix builds)")
+    for label, sps, subs, rej, newton, jac in standard_scene_speed(2 if args.quick else 5):
+        print(f"  {label:30s} {sps:10.0f} env steps/s   {subs:5.2f} substeps  {rej:4.2f} rejected"
+              f"  {newton:5.1f} sweeps  {jac:4.2f} builds")
     print("\nscene                          run                     N   error[lbar]  us/step  "
           "substeps/step")
     for name, label, N, err, us, subs in scene_table(reps):

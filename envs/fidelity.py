@@ -21,6 +21,11 @@ With the shipped measured table at the default scene (docs/envs.md lists the cho
 lbar); 2e-2 gives N = 3 at the default ``substep_scale = 0.25`` (1.7e-2); 0.3 gives the
 quasistatic model (0.24: its error is the whole dynamic response).
 
+Since issue 11 the env steps the chosen N with the error-controlled substeps at the env
+keyword ``time_tol`` (default 1e-3 lbar/T0; ``dynamics.integrators``), so a row's
+``substep_scale`` sets only the first trial substep of each control step; with ``time_tol=0``
+the row's fixed substeps are used as measured. ``model="reference"`` keeps fixed substeps.
+
 Note on the reference of the table: N = 16 with ``substep_scale = 0.05``; the modal rows at
 the same ``substep_scale`` share its time-stepping error, which the sequence 0.25 -> 0.1 ->
 0.05 (errors 1.3e-2 -> 5.8e-4 -> 1e-4 at N = 4, fourth order) puts near 4e-5 lbar.
