@@ -16,17 +16,18 @@ in ``tests/test_sb3_adapter.py``):
 
 - ``seed(s)`` and ``set_options(opts)`` (a dict, or one dict per env) take effect at the next
   ``reset()`` and are used once, as in SB3; ``reset_options`` given to the constructor apply
-  at every ``reset()`` (under the one-shot ones). Different options per env need the native
-  env's partial reset (see below).
+  at every ``reset()`` (under the one-shot ones). Different options per env: one full reset
+  with the first env's options, then a partial reset per other group of equal options.
 - ``get_attr``, ``set_attr``, ``env_method`` and ``env_is_wrapped`` honour ``indices``: one
   entry per index. The rods of the native env share one configuration, so ``set_attr`` and
   ``env_method`` on a strict subset of the envs are a ``ValueError`` (use ``DummyVecEnv``
   for per-env attributes); ``env_is_wrapped`` looks through the vector env's wrapper chain.
 - A finished row is reset in the same step through the native env's public partial reset,
-  ``reset(options={"reset_mask": mask})`` (Gymnasium's convention), when the native env
-  declares it (``PARTIAL_RESET = True`` on its class). Until then the adapter resets the
-  rows through the native env's internal ``_reset_rows`` (one documented fallback:
-  :meth:`SB3VecEnv._reset_rows_same_step`).
+  ``reset(options={"reset_mask": mask})`` (Gymnasium's convention), with the constructor's
+  ``reset_options`` only (as ``DummyVecEnv``'s autoresets, which pass none of
+  ``set_options``' one-shot options). The native env must declare it (``PARTIAL_RESET =
+  True`` on its class, as :class:`envs.vector.RodSleeveVectorEnv` does); the adapter reaches
+  into no private state.
 
 For a single env, or per-env attributes, SB3's own ``DummyVecEnv([lambda:
 gymnasium.make(id)])`` serves as well (it steps the envs one by one in Python).
@@ -50,6 +51,10 @@ class SB3VecEnv(VecEnv):
     def __init__(self, venv, reset_options: dict | None = None):
         self.venv = venv
         self.native = venv.unwrapped if hasattr(venv, "unwrapped") else venv
+        if not self._partial_reset_supported():
+            raise ValueError(f"{type(self.native).__name__} has no partial reset "
+                             "(PARTIAL_RESET = True, reset(options={'reset_mask': mask})); "
+                             "allowed: a native rodsleeve vector env")
         self.reset_options = dict(reset_options or {}) or None
         self._actions = None
         super().__init__(self.native.num_envs, self.native.single_observation_space,
@@ -88,10 +93,6 @@ class SB3VecEnv(VecEnv):
                     break
             else:
                 groups.append((o, [i]))
-        if len(groups) > 1 and not self._partial_reset_supported():
-            raise ValueError("set_options with different options per env needs the native "
-                             "env's partial reset (reset_mask); allowed: one dict for all envs "
-                             "(or use DummyVecEnv)")
         first_opts, _ = groups[0]
         obs, info = self.venv.reset(seed=seeds, options=first_opts or None)
         for opts, rows in groups[1:]:
@@ -125,21 +126,12 @@ class SB3VecEnv(VecEnv):
         return bool(getattr(type(self.native), "PARTIAL_RESET", False))
 
     def _reset_rows_same_step(self, mask):
-        """Reset the rows ``mask`` now; returns the observations of every row."""
-        if self._partial_reset_supported():
-            obs, info = self.venv.reset(options={**(self.reset_options or {}),
-                                                 "reset_mask": mask})
-            for i, d in zip(np.flatnonzero(mask), _row_dicts(info, self.num_envs, mask)):
-                self.reset_infos[i] = d
-            return obs
-        # fallback until the native env has a public partial reset: its own row reset, with
-        # the constructor's reset_options only (as DummyVecEnv's autoresets, which pass none
-        # of set_options' one-shot options)
-        v = self.native
-        v._options = dict(self.reset_options) if self.reset_options else None
-        v._reset_rows(mask)
-        v._autoreset[:] = False
-        return v._obs.copy()
+        """Reset the rows ``mask`` now (the native env's partial reset); returns the
+        observations of every row."""
+        obs, info = self.venv.reset(options={**(self.reset_options or {}), "reset_mask": mask})
+        for i, d in zip(np.flatnonzero(mask), _row_dicts(info, self.num_envs, mask)):
+            self.reset_infos[i] = d
+        return obs
 
     def close(self):
         self.venv.close()

@@ -16,12 +16,29 @@ same actions give the same observations, rewards and flags, bit for bit (tested)
 ``info`` holds one array per entry of the single env's info (``reward_<term>``, ``t``, ...,
 shape (B,)), ``outcome`` as an int array (names in :data:`envs._kernels.OUTCOME_NAMES`) and
 ``_<key>`` masks all True (every sub-env reports every key).
+
+Partial reset: ``reset(options={"reset_mask": mask})`` (Gymnasium's convention, as its
+``SyncVectorEnv``) resets only the sub-envs with ``mask`` (a bool array of shape ``(B,)`` with
+at least one True); the others keep their state and last observation, and are not stepped by
+it. Other keys of ``options`` (``alpha``, ...) apply to the reset rows only, for this reset
+(the autoreset options stay those of the last full reset); ``seed`` reseeds the reset rows
+only (row ``i`` gets ``seed + i``). The returned ``info`` masks ``_<key>`` are ``mask``.
+
+Cost (the Python around the kernel, a few microseconds whatever ``B``): the observations and
+infos are written by the kernel into one of two buffers used in turn and returned without a
+copy (``obs`` is that buffer, ``info[key]`` read-only column views of the other one); a buffer
+is written again two steps later only if nothing outside the env still refers to it
+(``sys.getrefcount``), else a new one is taken, so a returned array never changes under its
+holder. The episode bookkeeping (time limit, flags, rewards of autoreset rows) is one
+compiled pass.
 """
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
+import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -40,6 +57,50 @@ __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "Track
 #: slower; the modal model breaks even near 16). Both loops run the same step kernel.
 _PARALLEL_FROM = 16
 
+#: Info columns (``[lo, hi)`` ranges of ``envs._kernels.INFO_FIELDS``) that a step kernel
+#: may leave unwritten: ``saddle`` (``model="auto"``'s quasistatic steps keep the last dynamic
+#: value; the quasistatic model keeps the reset's 0), ``dynamic_active`` and
+#: ``model_switches`` (written by ``model="auto"`` only). Each step copies them into the
+#: buffer it writes (every other column is written for every stepped row; the reset rows are
+#: written whole). ``tests/test_vector_infos.py`` compares every key with single envs.
+_STICKY_INFO = ((kernels.I_SADDLE, kernels.I_SADDLE + 1),
+                (kernels.I_DYNAMIC_ACTIVE, kernels.I_SWITCHES + 1))
+assert kernels.I_SWITCHES == kernels.I_DYNAMIC_ACTIVE + 1
+
+
+def _read_only(a):
+    a.flags.writeable = False
+    return a
+
+
+@numba.njit(cache=True)
+def _settle(steps, outcome, fresh, info, max_steps, rewards, terminated, truncated,
+            outcome_out, autoreset):
+    """The bookkeeping after one vector step, in one pass over the rows: episode step counts
+    (``max_steps`` > 0: the time limit), the returned flags, rewards and outcomes; rows
+    ``fresh`` (reset at this step, their action ignored) return reward 0, no flags and
+    outcome 0. ``autoreset`` (may be ``fresh`` itself) gets the rows to reset next step."""
+    for b in range(steps.shape[0]):
+        if fresh[b]:
+            steps[b] = 0
+            outcome[b] = 0
+            rewards[b] = 0.0
+            terminated[b] = False
+            truncated[b] = False
+            outcome_out[b] = 0
+            autoreset[b] = False
+            continue
+        s = steps[b] + 1
+        steps[b] = s
+        o = outcome[b]
+        te = o != kernels.OUTCOME_RUNNING
+        tr = max_steps > 0 and s >= max_steps and not te
+        rewards[b] = info[b, kernels.I_REWARD]
+        terminated[b] = te
+        truncated[b] = tr
+        outcome_out[b] = kernels.OUTCOME_TRUNCATED if tr else o
+        autoreset[b] = te or tr
+
 
 class RodSleeveVectorEnv(VectorEnv):
     """A batch of ``num_envs`` rods of one task; arguments as the single env's."""
@@ -47,6 +108,8 @@ class RodSleeveVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
     task = "restabilize"
+    #: ``reset(options={"reset_mask": mask})`` resets the masked rows only (module docstring).
+    PARTIAL_RESET = True
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
                  render_mode: str | None = None, **kwargs):
@@ -66,13 +129,16 @@ class RodSleeveVectorEnv(VectorEnv):
         B = self.num_envs
         self._cfg = np.tile(cfg.cfg_template, (B, 1))
         self._est = np.zeros((B, cfg.n_est))
-        self._obs = np.zeros((B, kernels.NO), dtype=np.float32)
-        self._info = np.zeros((B, kernels.NI))
+        self._all_rows = _read_only(np.ones(B, dtype=np.bool_))  # every env has every key
+        self._bufs = [None, None]  # (obs, info, views, refs) used in turn; see the docstring
+        self._cur = 0
+        self._new_buffers(0)
+        self._new_buffers(1)
+        self._obs, self._info = self._bufs[0][0], self._bufs[0][1]
         self._act = np.zeros((B, 2))
         self._outcome = np.zeros(B, dtype=np.int64)
         self._steps = np.zeros(B, dtype=np.int64)
         self._autoreset = np.zeros(B, dtype=np.bool_)
-        self._skip = np.zeros(B, dtype=np.bool_)
         self._tab = cfg.table.tab
         self._bounds = cfg.bounds
         if cfg.dynamic:
@@ -88,6 +154,56 @@ class RodSleeveVectorEnv(VectorEnv):
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
         self._renderer = None
+        self._act_shape = (B, cfg.action_dim)
+        self._max_steps = 0 if self.max_episode_steps is None else self.max_episode_steps
+        parallel = B >= _PARALLEL_FROM
+        if cfg.adaptive:
+            self._step_kernel = kernels.step_auto_batch if parallel else kernels.step_auto_rows
+            self._model_args = (*self._margs, cfg.projection, self._work)
+        elif cfg.dynamic:
+            self._step_kernel = kernels.step_dyn_batch if parallel else kernels.step_dyn_rows
+            self._model_args = (*self._margs, self._work)
+        else:
+            self._step_kernel = kernels.step_qs_batch if parallel else kernels.step_qs_rows
+            self._model_args = ()
+
+    # ------------------------------------------------------------------ output buffers
+    def _new_buffers(self, k):
+        """A fresh pair of output buffers in slot ``k`` (the info columns as read-only views)."""
+        B = self.num_envs
+        obs = np.zeros((B, kernels.NO), dtype=np.float32)
+        info = np.zeros((B, kernels.NI))
+        views = {}
+        for key, col in zip(kernels.INFO_KEYS, info.T):
+            views[key] = _read_only(col)
+        views["outcome"] = None
+        for key in list(views):
+            views["_" + key] = self._all_rows
+        self._bufs[k] = [obs, info, views, None]
+        del obs, info, col  # the baseline counts the slot's own references only
+        self._bufs[k][3] = self._refs(k)
+
+    def _refs(self, k):
+        """Reference counts of slot ``k``'s buffers (more than at creation: held outside)."""
+        slot = self._bufs[k]
+        return sys.getrefcount(slot[0]), sys.getrefcount(slot[1])
+
+    def _rotate(self, keep_all: bool):
+        """Make the other slot current (a fresh one if its arrays are still held outside);
+        ``keep_all``: copy every row of the current one into it (partial reset), else only
+        the info columns a step may leave unwritten (:data:`_STICKY_INFO`)."""
+        k = 1 - self._cur
+        if self._refs(k) != self._bufs[k][3]:
+            self._new_buffers(k)
+        obs, info = self._bufs[k][0], self._bufs[k][1]
+        if keep_all:
+            obs[:] = self._obs
+            info[:] = self._info
+        else:
+            for lo, hi in _STICKY_INFO:
+                info[:, lo:hi] = self._info[:, lo:hi]
+        self._cur = k
+        self._obs, self._info = obs, info
 
     # ------------------------------------------------------------------ seeding and scenes
     def _seed(self, seed):
@@ -148,26 +264,66 @@ class RodSleeveVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
+        options = None if options is None else dict(options)
+        if options is not None and "reset_mask" in options:
+            return self._partial_reset(options.pop("reset_mask"), seed, options)
         if seed is not None or self._rngs is None:
             self._seed(seed)
-        self._options = None if options is None else dict(options)
+        self._options = options
         if self._options:
             self.config.draw_scene(np.random.default_rng(0), self._options)  # validate
         mask = np.ones(self.num_envs, dtype=np.bool_)
+        self._rotate(keep_all=False)
         self._reset_rows(mask)
         self._autoreset[:] = False
-        return self._obs.copy(), self._infos(reset=True)
+        return self._obs, self._infos(self._outcome.copy(), self._all_rows)
+
+    def _partial_reset(self, mask, seed, options):
+        """``reset(options={"reset_mask": mask, ...})``: see the module docstring."""
+        B = self.num_envs
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (B,):
+            desc = (f"an array of shape {mask.shape} and dtype {mask.dtype}"
+                    if isinstance(mask, np.ndarray) else f"{type(mask).__name__}")
+            raise ValueError(f"options['reset_mask'] is {desc}; allowed: a numpy bool array of "
+                             f"shape ({B},)")
+        if not mask.any():
+            raise ValueError("options['reset_mask'] has no True entry; allowed: at least one "
+                             "sub-env to reset")
+        if self._rngs is None:
+            raise RuntimeError("a partial reset needs a full reset() first")
+        mask = mask.copy()
+        if seed is not None:
+            if isinstance(seed, (list, tuple, np.ndarray)):
+                seeds = [int(x) for x in seed]
+                if len(seeds) != B:
+                    raise ValueError(f"seed has {len(seeds)} entries; allowed: an int or {B} "
+                                     "ints")
+            else:
+                seeds = [int(seed) + i for i in range(B)]
+            for i in np.flatnonzero(mask):
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        if options:
+            self.config.draw_scene(np.random.default_rng(0), options)  # validate
+        kept = self._options
+        self._options = options or None
+        self._rotate(keep_all=True)
+        try:
+            self._reset_rows(mask)
+        finally:
+            self._options = kept
+        self._autoreset[mask] = False
+        self._outcome[mask] = 0
+        return self._obs, self._infos(self._outcome.copy(), _read_only(mask))
 
     def step(self, actions):
         if self._rngs is None:
             raise RuntimeError("step() called before reset(); call reset() first")
-        dim = self.config.action_dim
-        a = check_action(actions, (self.num_envs, dim))
-        self._act[:, :dim] = a
+        a = check_action(actions, self._act_shape)
+        self._act[:, :self._act_shape[1]] = a
         ar = self._autoreset
+        self._rotate(keep_all=False)
         if ar.any():
             self._reset_rows(ar)
-        self._skip[:] = ar
         if self._delay is not None:  # apply the actions given action_delay steps ago
             slot = self._delay_slot
             given = self._act.copy()
@@ -175,53 +331,29 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[:, slot] = given
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
-        if self.config.adaptive:
-            parallel = self.num_envs >= _PARALLEL_FROM
-            step = kernels.step_auto_batch if parallel else kernels.step_auto_rows
-            step(self._act, self._cfg, self._est, self._tab, self._bounds, *self._margs,
-                 self.config.projection, self._work, self._obs, self._info, self._outcome,
-                 self._skip)
-        elif self.config.dynamic:
-            parallel = self.num_envs >= _PARALLEL_FROM
-            step = kernels.step_dyn_batch if parallel else kernels.step_dyn_rows
-            step(self._act, self._cfg, self._est, self._tab, self._bounds,
-                             *self._margs, self._work, self._obs, self._info, self._outcome,
-                             self._skip)
-        else:
-            parallel = self.num_envs >= _PARALLEL_FROM
-            step = kernels.step_qs_batch if parallel else kernels.step_qs_rows
-            step(self._act, self._cfg, self._est, self._tab, self._bounds,
-                            self._obs, self._info, self._outcome, self._skip)
-        self._steps += 1
-        terminated = self._outcome != kernels.OUTCOME_RUNNING
-        if self.max_episode_steps is not None:
-            truncated = (self._steps >= self.max_episode_steps) & ~terminated
-        else:
-            truncated = np.zeros(self.num_envs, dtype=np.bool_)
-        rewards = self._info[:, kernels.I_REWARD].copy()
-        rewards[ar] = 0.0
-        terminated[ar] = False
-        truncated[ar] = False
-        self._steps[ar] = 0
-        self._outcome[ar] = 0
-        self._autoreset = terminated | truncated
+        self._step_kernel(self._act, self._cfg, self._est, self._tab, self._bounds,
+                          *self._model_args, self._obs, self._info, self._outcome, ar)
         if self._noisy:
             for i in np.flatnonzero(~ar):
                 self._add_noise(i)
-        infos = self._infos(reset=False, fresh=ar)
-        infos["outcome"][truncated] = kernels.OUTCOME_TRUNCATED
-        return self._obs.copy(), rewards, terminated, truncated, infos
+        B = self.num_envs
+        rewards = np.empty(B)
+        terminated = np.empty(B, dtype=np.bool_)
+        truncated = np.empty(B, dtype=np.bool_)
+        outcome = np.empty(B, dtype=np.int64)
+        _settle(self._steps, self._outcome, ar, self._info, self._max_steps, rewards,
+                terminated, truncated, outcome, ar)  # ar becomes the next autoreset mask
+        return self._obs, rewards, terminated, truncated, self._infos(outcome, self._all_rows)
 
-    def _infos(self, reset: bool, fresh=None) -> dict:
-        columns = self._info.T.copy()  # one copy; each key a contiguous row of it
-        info = dict(zip(kernels.INFO_KEYS, columns))
-        out = self._outcome.copy()
-        info["outcome"] = out
-        if reset or fresh is not None and fresh.any():
-            info["p_goal"] = self._cfg[:, kernels.C_P_GOAL].copy()
-        every = np.ones(self.num_envs, dtype=np.bool_)  # every env has every key
-        for key in list(info):
-            info["_" + key] = every
+    def _infos(self, outcome, present) -> dict:
+        """The info of the current buffer: read-only column views, ``outcome``, and the
+        ``_<key>`` masks ``present``."""
+        info = dict(self._bufs[self._cur][2])
+        info["outcome"] = outcome
+        if present is not self._all_rows:
+            for key in list(info):
+                if key[0] != "_":
+                    info["_" + key] = present
         return info
 
     def render(self):

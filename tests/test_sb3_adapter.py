@@ -21,11 +21,23 @@ N = 3
 STEPS = 450  # a short time limit, so that some episodes are truncated
 
 
+def _single(steps):
+    """A single env whose ``info["outcome"]`` reads ``"truncated"`` at the time limit
+    ``steps`` (the env cannot see the ``TimeLimit`` wrapper: ``time_limit`` tells it)."""
+    env = gymnasium.make(ENV, model="quasistatic", max_episode_steps=steps)
+    env.unwrapped.time_limit = steps
+    return env
+
+
+def _tilts(v, obs):
+    """The tilt alpha [rad] in the observations ``obs`` (entry 2, divided by its scale)."""
+    return obs[:, 2] * v.get_attr("config")[0].bounds[2, 2]
+
+
 def _pair(seed=5):
     ours = make_sb3_vec_env(ENV, n_envs=N, seed=seed, model="quasistatic",
                             max_episode_steps=STEPS)
-    theirs = DummyVecEnv([lambda: gymnasium.make(ENV, model="quasistatic",
-                                                 max_episode_steps=STEPS) for _ in range(N)])
+    theirs = DummyVecEnv([lambda: _single(STEPS) for _ in range(N)])
     theirs.seed(seed)
     return ours, theirs
 
@@ -45,7 +57,7 @@ def test_steps_match_dummy_vec_env_through_terminations_and_truncations():
             assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
             assert i1[i]["outcome"] == i2[i]["outcome"]
             outcomes.add((i1[i]["outcome"], i1[i]["TimeLimit.truncated"]))
-    assert ("success", False) in outcomes and ("running", True) in outcomes
+    assert ("success", False) in outcomes and ("truncated", True) in outcomes
 
 
 def test_set_options_and_seed_are_used_once_at_the_next_reset():
@@ -55,26 +67,41 @@ def test_set_options_and_seed_are_used_once_at_the_next_reset():
         v.seed(11)
     o1, o2 = ours.reset(), theirs.reset()
     assert np.array_equal(o1, o2)
-    assert np.allclose(o1[:, 2], 0.30)  # the tilt [rad] in the observation
+    assert np.allclose(_tilts(ours, o1), 0.30)  # the tilt [rad] of each env's new scene
     o1, o2 = ours.reset(), theirs.reset()  # options used once: the default tilt again
     assert np.array_equal(o1, o2)
-    assert np.allclose(o1[:, 2], np.radians(20.0))
+    assert np.allclose(_tilts(ours, o1), np.radians(20.0))
 
 
 def test_reset_options_persist_over_resets():
     v = make_sb3_vec_env(ENV, n_envs=2, seed=0, model="quasistatic",
                          reset_options={"alpha": 0.25})
-    assert np.allclose(v.reset()[:, 2], 0.25) and np.allclose(v.reset()[:, 2], 0.25)
+    assert np.allclose(_tilts(v, v.reset()), 0.25)
+    assert np.allclose(_tilts(v, v.reset()), 0.25)
 
 
-def test_different_options_per_env_need_a_partial_reset():
-    v = make_sb3_vec_env(ENV, n_envs=2, seed=0, model="quasistatic")
-    v.set_options([{"alpha": 0.25}, {"alpha": 0.30}])
-    if not v._partial_reset_supported():
-        with pytest.raises(ValueError, match="partial reset"):
-            v.reset()
-    else:
-        assert np.allclose(v.reset()[:, 2], [0.25, 0.30])
+def test_different_options_per_env_through_the_partial_reset():
+    v = make_sb3_vec_env(ENV, n_envs=3, seed=0, model="quasistatic")
+    v.set_options([{"alpha": 0.25}, {"alpha": 0.30}, {"alpha": 0.25}])
+    assert np.allclose(_tilts(v, v.reset()), [0.25, 0.30, 0.25])
+
+
+def test_the_adapter_needs_a_native_partial_reset():
+    class NoPartialReset(gymnasium.vector.VectorEnv):
+        num_envs = 1
+
+    with pytest.raises(ValueError, match="no partial reset"):
+        SB3VecEnv(NoPartialReset())
+
+
+def test_the_adapter_reaches_into_no_private_state():
+    import inspect
+    import re
+
+    import envs.sb3
+
+    src = inspect.getsource(envs.sb3)
+    assert "native" in src and not re.search(r"(native|venv|\bv)\._", src)
 
 
 def test_indices_are_honoured():
