@@ -14,7 +14,10 @@ Sections (in this order):
 - ``peers``: :mod:`benchmarks.peers`, plain ``solve_ivp`` on every scene and PyElastica on
   the cantilever, at equal error;
 - ``envs``: :mod:`benchmarks.env_speed`, env steps per second (single, batched 64 and 1024, the
-  Python overhead); ``--quick`` times Restabilize only;
+  Python overhead); ``--quick`` times Restabilize only; then :mod:`benchmarks.env_batch`, the
+  vector env's rod-steps/s against batch size (1 ... 4096) for each fidelity, constant and
+  random actions, the Python per vector step, flops per rod-step and the fraction of the
+  measured matmul peak, CartPole-v1 as yardstick;
 - ``threading``: 256-rod batched stepping in fresh processes under each threading setting of
   numba (OpenMP with libgomp's default wait policy, ``OMP_WAIT_POLICY=passive``, the
   ``workqueue`` layer), 1 and 2 threads.
@@ -210,7 +213,11 @@ def _section_envs(quick, say):
     ids = (envs.ENV_IDS[0],) if quick else envs.ENV_IDS
     say(f"[envs] {', '.join(ids)}: quasistatic and modal, single and batched")
     rows = bench_envs.bench(ids=ids, quick=quick)
-    return {"rows": rows, "ids": list(ids)}
+    from benchmarks import env_batch
+
+    say("[envs] vector env rod-steps/s against batch size, each fidelity; matmul peak; CartPole")
+    batch = env_batch.bench(quick=quick)
+    return {"rows": rows, "ids": list(ids), "batch": batch}
 
 
 #: The threading settings compared (environment variables of a fresh process).

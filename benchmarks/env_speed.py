@@ -18,32 +18,36 @@ import time
 import numba
 import numpy as np
 
+from dynamics.model import RodModel
+from envs import _kernels as kernels
+
 __all__ = ["bench", "main"]
 
 
+@numba.njit(cache=True)
+def _loop_qs(n, action, cfg, est, tab, bounds, obs, info, est0):
+    for i in range(n):
+        out = kernels.step_qs(action, cfg, est, tab, bounds, obs, info)
+        if out != 0:
+            est[:] = est0
+    return 0
+
+
 def _make_loops():
-    from dynamics.model import RodModel
-    from envs import _kernels as kernels
+    """The compiled loops of the kernel alone (module level and cached: compiled once per
+    checkout, not at every run)."""
+    return _loop_qs, _loop_dyn
 
-    @numba.njit
-    def loop_qs(n, action, cfg, est, tab, bounds, obs, info, est0):
-        for i in range(n):
-            out = kernels.step_qs(action, cfg, est, tab, bounds, obs, info)
-            if out != 0:
-                est[:] = est0
-        return 0
 
-    @numba.njit
-    def loop_dyn(n, action, cfg, est, tab, bounds, xi, w, integ, phi, dphi, ptip, st, work,
-                 obs, info, est0):
-        model = RodModel(xi, w, integ, phi, dphi, ptip, st)
-        for i in range(n):
-            out = kernels.step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
-            if out != 0:
-                est[:] = est0
-        return 0
-
-    return loop_qs, loop_dyn
+@numba.njit(cache=True)
+def _loop_dyn(n, action, cfg, est, tab, bounds, xi, w, integ, phi, dphi, ptip, st, work, obs,
+              info, est0):
+    model = RodModel(xi, w, integ, phi, dphi, ptip, st)
+    for i in range(n):
+        out = kernels.step_dyn_model(action, cfg, est, tab, bounds, model, work, obs, info)
+        if out != 0:
+            est[:] = est0
+    return 0
 
 
 def _action(env_id, dim):

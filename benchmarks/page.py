@@ -390,6 +390,52 @@ def markdown(res: dict, figs: dict) -> str:
                     "frame."
                 )
                 w("")
+        bt = env.get("batch")
+        if bt:
+            peak = bt["peak"]["gflops"]
+            w("## Vector env throughput against batch size (issue 14)")
+            w("")
+            w(
+                f"`benchmarks/env_batch.py` (made by `{res.get('command', 'rodsleeve bench')}`): "
+                f"rod-steps per second of the native vector env ({bt['env']}, "
+                f"{bt['threads']} numba threads) under a constant action (load rate 0.03) and "
+                "under uniform random actions (episodes end and autoreset: resets included); "
+                "the Python around the kernel per vector step (env step minus the compiled "
+                "step kernel alone on the env's arrays; noise of a shared machine can make it "
+                "negative); flops per rod-step counted from the kernels' loops with the "
+                "measured Newton and Jacobian counts (`benchmarks/flops.py`; the quasistatic "
+                "step is not counted) and the random-action rate's fraction of the measured "
+                f"peak, a numpy float64 matmul: {peak:.1f} GFLOP/s (n = {bt['peak']['n']}; "
+                f"{bt['peak_again']['gflops']:.1f} at the end). CartPole-v1 (unwrapped, "
+                f"pure Python) in the same run: {bt['cartpole_steps_per_s']:,.0f} steps/s. "
+                f"Load average {bt['load_average_start']:.2f} -> {bt['load_average_end']:.2f}; "
+                f"cores busy with other work before {bt['busy_cores_start']}, after "
+                f"{bt['busy_cores_end']}."
+            )
+            w("")
+
+            def frac(x):
+                return "-" if x is None else f"{x:.1%}"
+
+            L += md_table(
+                ("model", "B", "constant [rod-steps/s]", "random [rod-steps/s]",
+                 "random / CartPole", "Python per step [us]", "flops per rod-step",
+                 "peak fraction (random)"),
+                [
+                    (
+                        r["model"],
+                        r["B"],
+                        f"{r['constant']:,.0f}",
+                        f"{r['random']:,.0f}",
+                        f"{r['random'] / bt['cartpole_steps_per_s']:.2f}",
+                        f"{r['python_overhead_us']:.1f}",
+                        "-" if r["flops_per_rod_step"] is None
+                        else f"{r['flops_per_rod_step']:,.0f}",
+                        frac(r["random_peak_fraction"]),
+                    )
+                    for r in bt["rows"]
+                ],
+            )
     # ---------------------------------------------------------------- oracle (issue 2)
     orc = res.get("oracle")
     if orc:

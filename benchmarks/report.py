@@ -49,6 +49,10 @@ def print_all(res: dict) -> None:
                 f"us)  batched 64: {r['batched_64_steps_per_s']:9.0f}/s  1024: "
                 f"{r['batched_1024_steps_per_s']:9.0f}/s  [{r['threads']} threads]"
             )
+        if "batch" in res["envs"]:
+            from benchmarks import env_batch
+
+            env_batch.print_report(res["envs"]["batch"])
     if "threading" in res:
         print("=" * 100)
         th = res["threading"]

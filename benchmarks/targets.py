@@ -76,6 +76,29 @@ def targets_table(res: dict) -> list:
                 }
             )
     env = res.get("envs")
+    if env and env.get("batch"):
+        bt = env["batch"]
+        cart = bt["cartpole_steps_per_s"]
+        peak = bt["peak"]["gflops"] * 1e9
+        for r in bt["rows"]:
+            if r["B"] != 1024:
+                continue
+            if r["model"] == "quasistatic" or r["model"] == "auto":
+                rows.append({"issue": 14, "target": f"{r['model']}, 1024 rods, random actions: "
+                             ">= 3,000,000 rod-steps/s", "measured": f"{r['random']:,.0f}",
+                             "met": r["random"] >= 3e6})
+            if r["model"] != "quasistatic":
+                need = 1e6 * r["flops_per_rod_step"]
+                rows.append({"issue": 14, "target": f"{r['model']}, 1024 rods, random actions: "
+                             ">= 1,000,000 rod-steps/s and >= 8x CartPole",
+                             "measured": f"{r['random']:,.0f} ({r['random'] / cart:.2f}x); "
+                             f"1M needs {need / peak:.0%} of the measured peak, reached "
+                             f"{r['random_peak_fraction']:.1%}",
+                             "met": r["random"] >= 1e6 and r["random"] >= 8 * cart})
+        worst = max(r["python_overhead_us"] for r in bt["rows"])
+        rows.append({"issue": 14, "target": "Python per vector step <= 20 us, every B",
+                     "measured": f"max {worst:.1f} us", "met": worst <= 20.0,
+                     "note": "env step minus kernel alone; noisy under load"})
     if env:
         for r in env["rows"]:
             if "single_steps_per_s" not in r:

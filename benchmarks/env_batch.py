@@ -1,0 +1,215 @@
+"""Vector-env throughput against batch size, against the machine's measured peak (issue 14).
+
+``python -m benchmarks.env_batch [--quick]`` prints, for each fidelity (``quasistatic``,
+``modal``, ``auto``) of ``RodSleeve/Restabilize-v0`` and each batch size B (1 ... 4096):
+
+- rod-steps per second of the native vector env under a constant action (a load rate of
+  0.03 of the maximum: long episodes, truncated at the time limit) and under uniform random
+  actions in [-1, 1] (episodes end and autoreset: resets included);
+- the Python around the kernel per vector step [us]: the env's ``step`` minus the same
+  compiled step kernel called alone on the env's own arrays (median of interleaved rounds);
+- the flops per rod-step (:data:`FLOPS_PER_ROD_STEP`, counted from the kernels' loops: see
+  :func:`flops_per_rod_step`) times the rate, as a fraction of the machine's measured peak:
+  a numpy float64 matmul (``2 n^3`` flops, best of a few) timed in the same run;
+- CartPole-v1's single-env steps per second (Gymnasium's pure-Python env, unwrapped,
+  constant action, reset when done) as the yardstick of the same run.
+
+Timings on a shared machine are noisy: compare the ratios within one run; the load average
+and the cores kept busy by other processes are recorded with the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+__all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "matmul_peak", "cartpole_rate",
+           "flops_per_rod_step", "vector_rates", "python_overhead_us", "bench", "main"]
+
+ENV = "RodSleeve/Restabilize-v0"
+MODELS = ("quasistatic", "modal", "auto")
+BATCHES = (1, 4, 16, 64, 256, 1024, 4096)
+QUICK_BATCHES = (1, 16, 256, 1024, 4096)
+
+
+def matmul_peak(n: int = 1024, reps: int = 5) -> dict:
+    """The machine's measured float64 peak: ``a @ b`` of two ``n x n`` arrays (numpy's BLAS,
+    its default threads), ``2 n^3`` flops, best of ``reps``."""
+    rng = np.random.default_rng(0)
+    a = rng.random((n, n))
+    b = rng.random((n, n))
+    a @ b
+    best = np.inf
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t0)
+    return dict(n=n, reps=reps, gflops=2.0 * n**3 / best / 1e9)
+
+
+def cartpole_rate(n_steps: int = 100_000) -> float:
+    """Steps per second of one CartPole-v1 (unwrapped: Gymnasium's pure-Python physics)."""
+    import gymnasium
+
+    env = gymnasium.make("CartPole-v1").unwrapped
+    env.reset(seed=0)
+    t0 = time.perf_counter()
+    a = 0
+    for i in range(n_steps):
+        a = 1 - a  # alternate pushes: episodes of a few hundred steps
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    return n_steps / (time.perf_counter() - t0)
+
+
+def flops_per_rod_step(model: str) -> dict:
+    """Flops per rod-step of a fidelity, counted from the kernels' loops (see
+    ``docs/benchmarks.md``, "Flops per rod-step", for the count term by term)."""
+    from benchmarks.flops import count
+
+    return count(model)
+
+
+def _make(model, B, **kw):
+    import gymnasium
+
+    import envs  # noqa: F401
+
+    return gymnasium.make_vec(ENV, num_envs=B, vectorization_mode="vector_entry_point",
+                              model=model, **kw)
+
+
+def _steps_for(vec, acts, target_s):
+    """How many vector steps fill about ``target_s`` (from two warm steps)."""
+    t0 = time.perf_counter()
+    vec.step(acts[0])
+    vec.step(acts[1 % len(acts)])
+    per = (time.perf_counter() - t0) / 2
+    return int(min(max(3, target_s / max(per, 1e-9)), 20000))
+
+
+def vector_rates(model: str, B: int, target_s: float = 0.3, seed: int = 0) -> dict:
+    """Rod-steps per second of a ``B``-rod vector env: constant action, random actions."""
+    vec = _make(model, B)
+    out = {}
+    for name in ("constant", "random"):
+        vec.reset(seed=seed)
+        if name == "constant":
+            acts = [np.full((B, 1), 0.03, dtype=np.float32)]
+        else:
+            rng = np.random.default_rng(seed)
+            acts = list(rng.uniform(-1.0, 1.0, (64, B, 1)).astype(np.float32))
+        n = _steps_for(vec, acts, target_s)
+        k = len(acts)
+        t0 = time.perf_counter()
+        for i in range(n):
+            vec.step(acts[i % k])
+        out[name] = B * n / (time.perf_counter() - t0)
+    vec.close()
+    return out
+
+
+def python_overhead_us(model: str, B: int, rounds: int = 5, target_s: float = 0.05) -> float:
+    """The Python around the kernel per vector step [us]: median over interleaved rounds of
+    (``vec.step`` time) minus (the env's compiled step kernel called alone on its arrays,
+    same rows, same batch), constant action (episodes run on; nothing resets)."""
+    vec = _make(model, B).unwrapped
+    vec.reset(seed=0)
+    acts = np.full((B, 1), 0.03, dtype=np.float32)
+    n = _steps_for(vec, [acts], target_s)
+    n = min(n, 400)  # well inside the 1500-step episodes: no autoreset in the window
+    diffs = []
+    for _ in range(rounds):
+        vec.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            vec.step(acts)
+        t_env = (time.perf_counter() - t0) / n
+        vec.reset(seed=0)
+        args = (vec._act, vec._cfg, vec._est, vec._tab, vec._bounds, *vec._model_args)
+        kernel, skip = vec._step_kernel, np.zeros(B, dtype=np.bool_)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            kernel(*args, vec._obs, vec._info, vec._outcome, skip)
+        t_kernel = (time.perf_counter() - t0) / n
+        diffs.append((t_env - t_kernel) * 1e6)
+    vec.close()
+    return float(np.median(diffs))
+
+
+def _busy_cores():
+    from benchmarks.cli import _busy_cores as busy
+
+    return busy()
+
+
+def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
+    """Every figure of the module docstring, one dict (rows per fidelity and batch size)."""
+    import numba
+
+    batches = batches or (QUICK_BATCHES if quick else BATCHES)
+    target = 0.15 if quick else 0.4
+    out = dict(env=ENV, threads=numba.get_num_threads(), load_average_start=os.getloadavg()[0],
+               busy_cores_start=_busy_cores())
+    out["peak"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
+    out["cartpole_steps_per_s"] = cartpole_rate(30_000 if quick else 100_000)
+    rows = []
+    for model in models:
+        fl = flops_per_rod_step(model)
+        for B in batches:
+            r = vector_rates(model, B, target_s=target)
+            ovh = python_overhead_us(model, B, rounds=3 if quick else 5,
+                                     target_s=0.02 if quick else 0.05)
+            row = dict(model=model, B=B, constant=r["constant"], random=r["random"],
+                       python_overhead_us=ovh, flops_per_rod_step=fl["flops"])
+            for k in ("constant", "random"):
+                row[f"{k}_peak_fraction"] = (None if fl["flops"] is None else
+                                             r[k] * fl["flops"] / (out["peak"]["gflops"] * 1e9))
+            rows.append(row)
+        out.setdefault("flops", {})[model] = fl
+    out["rows"] = rows
+    out["peak_again"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
+    out["load_average_end"] = os.getloadavg()[0]
+    out["busy_cores_end"] = _busy_cores()
+    return out
+
+
+def print_report(res: dict) -> None:
+    peak = res["peak"]["gflops"]
+    print(f"vector env throughput, {res['env']}, {res['threads']} numba threads; peak (numpy "
+          f"float64 matmul n={res['peak']['n']}): {peak:.1f} GFLOP/s (again at the end: "
+          f"{res['peak_again']['gflops']:.1f}); CartPole-v1 single env: "
+          f"{res['cartpole_steps_per_s']:,.0f} steps/s; load average "
+          f"{res['load_average_start']:.2f} -> {res['load_average_end']:.2f}, cores busy "
+          f"before {res['busy_cores_start']}, after {res['busy_cores_end']}")
+    print(f"  {'model':11s} {'B':>5s} {'constant':>12s} {'random':>12s} {'x CartPole':>10s} "
+          f"{'python us':>9s} {'flops/rs':>9s} {'peak frac':>9s}")
+    for r in res["rows"]:
+        fl = r["flops_per_rod_step"]
+        print(f"  {r['model']:11s} {r['B']:5d} {r['constant']:12,.0f} {r['random']:12,.0f} "
+              f"{r['random'] / res['cartpole_steps_per_s']:10.2f} "
+              f"{r['python_overhead_us']:9.1f} {'-' if fl is None else f'{fl:,.0f}':>9s} "
+              f"{'-' if fl is None else format(r['random_peak_fraction'], '.2%'):>9s}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--models", default=",".join(MODELS))
+    args = ap.parse_args(argv)
+    res = bench(quick=args.quick, models=tuple(args.models.split(",")))
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        print_report(res)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
