@@ -173,7 +173,7 @@ def _section_model(quick, say, speed_error=None):
     out["solve_ivp"] = bm.bench_solve_ivp(
         ref,
         bm.TIP_ERROR_BOUND,
-        budget_s=30.0 if quick else 120.0,
+        budget_s=10.0 if quick else 120.0,
         methods=("RK45", "DOP853") if quick else ("RK45", "DOP853", "LSODA"),
     )
     env_wall = default["us_per_step"] * 400 * 1e-6

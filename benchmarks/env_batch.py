@@ -6,8 +6,8 @@
 - rod-steps per second of the native vector env under a constant action (a load rate of
   0.03 of the maximum: long episodes, truncated at the time limit) and under uniform random
   actions in [-1, 1] (episodes end and autoreset: resets included);
-- the Python around the kernel per vector step [us]: the env's ``step`` minus the same
-  compiled step kernel called alone on the env's own arrays (median of interleaved rounds);
+- the Python around the kernel per vector step [us]: the env's ``step`` with its compiled
+  step kernel replaced by a Python no-op (:func:`python_overhead_us`);
 - the flops per rod-step (:data:`FLOPS_PER_ROD_STEP`, counted from the kernels' loops: see
   :func:`flops_per_rod_step`) times the rate, as a fraction of the machine's measured peak:
   a numpy float64 matmul (``2 n^3`` flops, best of a few) timed in the same run;
@@ -114,32 +114,29 @@ def vector_rates(model: str, B: int, target_s: float = 0.3, seed: int = 0) -> di
     return out
 
 
-def python_overhead_us(model: str, B: int, rounds: int = 5, target_s: float = 0.05) -> float:
-    """The Python around the kernel per vector step [us]: median over interleaved rounds of
-    (``vec.step`` time) minus (the env's compiled step kernel called alone on its arrays,
-    same rows, same batch), constant action (episodes run on; nothing resets)."""
+def _noop(*args):
+    return None
+
+
+def python_overhead_us(model: str, B: int, rounds: int = 5, n: int = 300) -> float:
+    """The Python around the kernel per vector step [us]: ``vec.step`` with the env's compiled
+    step kernel replaced by a Python no-op (everything else as in a real step: action check,
+    buffer turn, bookkeeping pass, info dict; the no-op's call is included), best of
+    ``rounds`` runs of ``n`` steps. Measured directly, not as a difference of two noisy
+    times; nothing resets (the state does not move)."""
     vec = _make(model, B).unwrapped
     vec.reset(seed=0)
+    vec._step_kernel = _noop
     acts = np.full((B, 1), 0.03, dtype=np.float32)
-    n = _steps_for(vec, [acts], target_s)
-    n = min(n, 400)  # well inside the 1500-step episodes: no autoreset in the window
-    diffs = []
+    vec.step(acts)
+    best = np.inf
     for _ in range(rounds):
-        vec.reset(seed=0)
         t0 = time.perf_counter()
         for _ in range(n):
             vec.step(acts)
-        t_env = (time.perf_counter() - t0) / n
-        vec.reset(seed=0)
-        args = (vec._act, vec._cfg, vec._est, vec._tab, vec._bounds, *vec._model_args)
-        kernel, skip = vec._step_kernel, np.zeros(B, dtype=np.bool_)
-        t0 = time.perf_counter()
-        for _ in range(n):
-            kernel(*args, vec._obs, vec._info, vec._outcome, skip)
-        t_kernel = (time.perf_counter() - t0) / n
-        diffs.append((t_env - t_kernel) * 1e6)
+        best = min(best, (time.perf_counter() - t0) / n)
     vec.close()
-    return float(np.median(diffs))
+    return best * 1e6
 
 
 def _busy_cores():
@@ -164,7 +161,7 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
         for B in batches:
             r = vector_rates(model, B, target_s=target)
             ovh = python_overhead_us(model, B, rounds=3 if quick else 5,
-                                     target_s=0.02 if quick else 0.05)
+                                     n=100 if quick else 300)
             row = dict(model=model, B=B, constant=r["constant"], random=r["random"],
                        python_overhead_us=ovh, flops_per_rod_step=fl["flops"])
             for k in ("constant", "random"):

@@ -98,7 +98,7 @@ def targets_table(res: dict) -> list:
         worst = max(r["python_overhead_us"] for r in bt["rows"])
         rows.append({"issue": 14, "target": "Python per vector step <= 20 us, every B",
                      "measured": f"max {worst:.1f} us", "met": worst <= 20.0,
-                     "note": "env step minus kernel alone; noisy under load"})
+                     "note": "env step with the kernel replaced by a no-op"})
     if env:
         for r in env["rows"]:
             if "single_steps_per_s" not in r:

@@ -57,15 +57,13 @@ __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "Track
 #: slower; the modal model breaks even near 16). Both loops run the same step kernel.
 _PARALLEL_FROM = 16
 
-#: Info columns (``[lo, hi)`` ranges of ``envs._kernels.INFO_FIELDS``) that a step kernel
-#: may leave unwritten: ``saddle`` (``model="auto"``'s quasistatic steps keep the last dynamic
-#: value; the quasistatic model keeps the reset's 0), ``dynamic_active`` and
-#: ``model_switches`` (written by ``model="auto"`` only). Each step copies them into the
-#: buffer it writes (every other column is written for every stepped row; the reset rows are
-#: written whole). ``tests/test_vector_infos.py`` compares every key with single envs.
-_STICKY_INFO = ((kernels.I_SADDLE, kernels.I_SADDLE + 1),
-                (kernels.I_DYNAMIC_ACTIVE, kernels.I_SWITCHES + 1))
-assert kernels.I_SWITCHES == kernels.I_DYNAMIC_ACTIVE + 1
+#: The info column a step kernel may leave unwritten with a value that changes: ``saddle``
+#: (``model="auto"``'s quasistatic steps keep the last dynamic step's value). Each auto step
+#: copies it into the buffer it writes. The other columns a step may leave unwritten stay at
+#: the reset's 0 in both buffers (``saddle`` of the quasistatic model, ``dynamic_active``
+#: and ``model_switches`` of the quasistatic and modal ones: only ``model="auto"`` writes
+#: them, every step). ``tests/test_vector_infos.py`` compares every key with single envs.
+_STICKY_INFO_AUTO = (kernels.I_SADDLE,)
 
 
 def _read_only(a):
@@ -157,6 +155,7 @@ class RodSleeveVectorEnv(VectorEnv):
         self._act_shape = (B, cfg.action_dim)
         self._max_steps = 0 if self.max_episode_steps is None else self.max_episode_steps
         parallel = B >= _PARALLEL_FROM
+        self._sticky = _STICKY_INFO_AUTO if cfg.adaptive else ()
         if cfg.adaptive:
             self._step_kernel = kernels.step_auto_batch if parallel else kernels.step_auto_rows
             self._model_args = (*self._margs, cfg.projection, self._work)
@@ -191,7 +190,7 @@ class RodSleeveVectorEnv(VectorEnv):
     def _rotate(self, keep_all: bool):
         """Make the other slot current (a fresh one if its arrays are still held outside);
         ``keep_all``: copy every row of the current one into it (partial reset), else only
-        the info columns a step may leave unwritten (:data:`_STICKY_INFO`)."""
+        the info columns a step may leave unwritten (:data:`_STICKY_INFO_AUTO`)."""
         k = 1 - self._cur
         if self._refs(k) != self._bufs[k][3]:
             self._new_buffers(k)
@@ -200,8 +199,8 @@ class RodSleeveVectorEnv(VectorEnv):
             obs[:] = self._obs
             info[:] = self._info
         else:
-            for lo, hi in _STICKY_INFO:
-                info[:, lo:hi] = self._info[:, lo:hi]
+            for col in self._sticky:
+                info[:, col] = self._info[:, col]
         self._cur = k
         self._obs, self._info = obs, info
 
