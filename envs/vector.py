@@ -66,9 +66,31 @@ _PARALLEL_FROM = 16
 _STICKY_INFO_AUTO = (kernels.I_SADDLE,)
 
 
+#: Action dtypes taken by the compiled copy (others go through ``check_action``).
+_FAST_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+
+
 def _read_only(a):
     a.flags.writeable = False
     return a
+
+
+@numba.njit(cache=True)
+def _take_actions(actions, act, autoreset):
+    """Copy ``actions`` (B, dim) into the float64 ``act`` (B, 2) in one pass; returns
+    ``(all finite, any row to autoreset)``."""
+    finite = True
+    for b in range(actions.shape[0]):
+        for j in range(actions.shape[1]):
+            x = np.float64(actions[b, j])
+            finite &= (x - x) == 0.0
+            act[b, j] = x
+    reset = False
+    for b in range(autoreset.shape[0]):
+        if autoreset[b]:
+            reset = True
+            break
+    return finite, reset
 
 
 @numba.njit(cache=True)
@@ -317,11 +339,18 @@ class RodSleeveVectorEnv(VectorEnv):
     def step(self, actions):
         if self._rngs is None:
             raise RuntimeError("step() called before reset(); call reset() first")
-        a = check_action(actions, self._act_shape)
-        self._act[:, :self._act_shape[1]] = a
         ar = self._autoreset
+        if (type(actions) is np.ndarray and actions.shape == self._act_shape
+                and actions.dtype in _FAST_DTYPES):
+            finite, any_reset = _take_actions(actions, self._act, ar)
+            if not finite:
+                check_action(actions, self._act_shape)  # raises, naming the action
+        else:
+            a = check_action(actions, self._act_shape)
+            self._act[:, :self._act_shape[1]] = a
+            any_reset = bool(ar.any())
         self._rotate(keep_all=False)
-        if ar.any():
+        if any_reset:
             self._reset_rows(ar)
         if self._delay is not None:  # apply the actions given action_delay steps ago
             slot = self._delay_slot

@@ -246,3 +246,31 @@ def test_registration_is_lightweight():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_quick_bench_has_the_vector_batch_table(quick):
+    """Issue 14: rod-steps/s against batch size for each fidelity (constant and random
+    actions), the Python per vector step, flops per rod-step, the peak fraction consistent
+    with them, and CartPole's rate of the same run, in the JSON and the page."""
+    from benchmarks import env_batch, flops
+
+    bt = quick["res"]["envs"]["batch"]
+    assert bt["peak"]["gflops"] > 0 and bt["cartpole_steps_per_s"] > 0
+    got = {(r["model"], r["B"]) for r in bt["rows"]}
+    assert got == set(itertools.product(env_batch.MODELS, env_batch.QUICK_BATCHES))
+    for r in bt["rows"]:
+        assert r["constant"] > 0 and r["random"] > 0 and r["python_overhead_us"] > 0
+        if r["model"] == "quasistatic":
+            assert r["flops_per_rod_step"] is None
+        else:
+            fl = bt["flops"][r["model"]]
+            assert fl["newton_per_step"] >= 1 and fl["jacobians_per_step"] > 0
+            # the count: at least the residuals of the Newton sweeps and one Jacobian
+            floor = 2 * fl["newton_per_step"] * flops.residual_flops(fl["N"], fl["G"])
+            assert r["flops_per_rod_step"] >= floor * fl["dynamic_share"]
+            assert r["random_peak_fraction"] == pytest.approx(
+                r["random"] * r["flops_per_rod_step"] / (bt["peak"]["gflops"] * 1e9))
+    page = (quick["dir"] / "benchmarks.md").read_text()
+    assert "Vector env throughput against batch size" in page
+    assert "CartPole-v1" in quick["stdout"]
+

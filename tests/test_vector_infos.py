@@ -136,3 +136,18 @@ def test_partial_reset_options_and_seed_apply_to_the_masked_rows():
     np.testing.assert_array_equal(o[1], oi)
     # the autoreset options stay those of the last full reset (none: drawn tilts)
     assert vec.unwrapped._options is None
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_non_finite_action_is_refused_on_the_compiled_path(dtype, bad):
+    vec, _ = _pair("quasistatic", 4)
+    vec.reset(seed=0)
+    acts = np.zeros((4, 1), dtype=dtype)
+    acts[2, 0] = bad
+    with pytest.raises(ValueError, match="not finite"):
+        vec.step(acts)
+    with pytest.raises(ValueError, match="shape"):
+        vec.step(np.zeros((3, 1), dtype=dtype))
+    o, r, *_ = vec.step(np.ones((4, 1), dtype=np.int64))  # integers: the checked path
+    assert np.isfinite(r).all()
