@@ -4,7 +4,9 @@
 
 - the cost of one ``env.reset()`` of a single env [us per rod];
 - the cost of the vector env's autoreset [us per rod]: every rod of a 1024-rod vector env
-  reset at once with a randomized tilt (the per-row draw in Python plus the batched kernel);
+  reset at once with a randomized tilt through the public partial reset
+  ``reset(options={"reset_mask": mask})`` (the per-row draw in Python plus the batched
+  kernel);
 - the rod-steps per second of a 1024-rod vector env under zero action (episodes that run to
   the time limit) and under uniform random actions (episodes that end and autoreset), and
   their ratio (the issue asks >= 0.3);
@@ -50,10 +52,10 @@ def measure_resets(env_id, model="quasistatic", n_single=2000, num_envs=1024, re
                              **kw)
     vec.reset(seed=0)
     mask = np.ones(num_envs, dtype=np.bool_)
-    vec._reset_rows(mask)
+    vec.reset(options={"reset_mask": mask})  # the public partial reset, every row
     t0 = time.perf_counter()
     for _ in range(repeats):
-        vec._reset_rows(mask)
+        vec.reset(options={"reset_mask": mask})
     vector = (time.perf_counter() - t0) / (repeats * num_envs) * 1e6
     return single, vector
 
