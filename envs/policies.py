@@ -14,8 +14,8 @@
   u_ref(t + dt))`` on the rising part of the loading path, as a load rate.
 
 All of them read only the observation (and the env's constants at construction).
-:func:`scripted_policy` picks the oracle-informed one of a task; :func:`best_policy` the
-project's shipped trained policy when there is one (``training.policies``), else that.
+:func:`scripted_policy` picks the oracle-informed one of a task (the shipped trained
+policies, with the scripted fallback, are ``training.cli_demo.best_policy``'s).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numpy as np
 from . import _kernels as kernels
 
 __all__ = ["ConstantRampPolicy", "OracleRampPolicy", "TiltSchedulePolicy",
-           "TrackOpenLoopPolicy", "scripted_policy", "best_policy"]
+           "TrackOpenLoopPolicy", "scripted_policy"]
 
 
 def _config(env):
@@ -180,17 +180,3 @@ def scripted_policy(env, kind: str = "oracle", **kwargs):
     if task == "tilt":
         return TiltSchedulePolicy(env, **kwargs)
     return TrackOpenLoopPolicy(env, **kwargs)
-
-
-def best_policy(env, env_id: str):
-    """``(policy, name)``: the shipped trained policy (``training.policies.load_shipped_policy``)
-    if the project has one for ``env_id``, else the oracle-informed scripted policy."""
-    try:
-        from training.policies import load_shipped_policy
-    except ImportError:
-        load_shipped_policy = None
-    if load_shipped_policy is not None:
-        pol = load_shipped_policy(env_id, env=env)
-        if pol is not None:
-            return pol, "shipped"
-    return scripted_policy(env, "oracle"), "scripted (oracle)"

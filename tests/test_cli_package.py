@@ -78,10 +78,10 @@ ALLOWED = {
     "benchmarks": {"dynamics", "envs"},
     "rodsleeve": {"envs", "dynamics", "rodsleeve_cli"},
 }
-#: Known breaks of the rules, for the lead to remove (envs/policies.best_policy imports
-#: training; the demo has its own copy in training/cli_demo.py). The test fails once one is
-#: fixed, so that this set is emptied with it.
-KNOWN = {("envs/policies.py", "training")}
+#: Known breaks of the rules, for the lead to remove. The test fails once one is fixed, so
+#: that this set is emptied with it (envs/policies.best_policy, which imported training, was
+#: removed: the demo's copy is training/cli_demo.py).
+KNOWN = set()
 
 
 def test_packages_import_only_the_layers_below():

@@ -56,6 +56,9 @@ def test_shipped_policy_fits_its_own_scene(env_id):
         (RESTAB, {"damping": 0.1}, None, "damping"),
         (RESTAB, {"lhat": 0.7}, None, "lhat"),
         (RESTAB, {"model": "quasistatic"}, None, "model"),
+        # auto is dynamic too (cfg.dynamic), but a different model from the trained modal one
+        (RESTAB, {"model": "auto"}, None, "auto model"),
+        (TRACK, {"model": "auto"}, None, "auto model"),
         (TILT, {"tilt_range": [math.radians(15.0), 0.5373576931288214]}, None, "tilt range"),
         (TILT, {"control_load": True}, None, "actions"),
     ],
@@ -73,6 +76,17 @@ def test_a_scene_outside_a_trained_range_is_refused_naming_it(env_id, change, op
         warnings.simplefilter("always")
         assert load_shipped_policy(env_id, wrapped) is None
     assert any(word in str(w.message) for w in caught)
+
+
+def test_the_reference_model_is_the_modal_family_and_fits():
+    # a modal-trained policy is valid on the converged model of the same equations
+    env = gymnasium.make(RESTAB, **{**shipped_scene(RESTAB), "model": "reference"})
+    assert policy_fits_env(_shipped(RESTAB), env) == (True, "fits")
+    from training.policies import model_family
+
+    assert model_family("reference") == model_family("modal") != model_family("auto")
+    with pytest.raises(ValueError, match="model"):
+        model_family("spectral")
 
 
 def test_ranges_inside_the_trained_ones_fit():

@@ -15,6 +15,8 @@ from training.wrappers import (
     ObservationNoise,
     check_delay,
     check_noise,
+    position_noise,
+    with_env_delay_noise,
 )
 
 RESTAB = "RodSleeve/Restabilize-v0"
@@ -66,7 +68,10 @@ def test_noise_is_on_the_positions_only_with_the_stated_std_and_seeded():
     idx = [OBS_NAMES.index(n) for n in NOISY_OBS]
     other = [i for i in range(clean.shape[1]) if i not in idx]
     assert np.array_equal(clean[:, other], noisy[:, other])
-    d = (noisy[:, idx] - clean[:, idx]).astype(np.float64).ravel()
+    # std in lbar on the raw positions: the observed entries are raw / scale (u1, u2: 1/4)
+    scale = noisy_env.unwrapped.config.obs_scale[idx]
+    assert list(scale) == [1.0, 0.25, 0.25]
+    d = ((noisy[:, idx] - clean[:, idx]).astype(np.float64) * scale).ravel()
     # 1203 draws of N(0, 0.01): the sample std within 6% (4 sigma of its spread), mean ~ 0
     assert abs(d.std() / 0.01 - 1) < 0.06 and abs(d.mean()) < 4 * 0.01 / np.sqrt(d.size)
     again = _episode(ObservationNoise(gymnasium.make(RESTAB, model="quasistatic"), 0.01), 4,
@@ -145,3 +150,38 @@ def test_noise_entries_can_be_chosen_and_are_checked():
     assert np.array_equal(np.delete(clean, k, axis=1), np.delete(noisy, k, axis=1))
     with pytest.raises(ValueError, match="entries"):
         ObservationNoise(gymnasium.make(RESTAB), 0.01, entries=("u3",))
+
+
+def test_env_noise_option_from_position_noise_is_the_wrappers_in_lbar():
+    """The env's own ``observation_noise`` (observation units) built by ``position_noise``
+    has the wrapper's law: std 0.01 lbar on the raw l_in, u1, u2, nothing elsewhere."""
+    from envs.base import OBS_NAMES
+
+    clean = _episode(gymnasium.make(RESTAB, model="quasistatic"), 4, steps=400)
+    env = gymnasium.make(RESTAB, model="quasistatic", observation_noise=position_noise(0.01))
+    noisy = _episode(env, 4, steps=400)
+    idx = [OBS_NAMES.index(n) for n in NOISY_OBS]
+    other = [i for i in range(clean.shape[1]) if i not in idx]
+    assert np.array_equal(clean[:, other], noisy[:, other])
+    d = ((noisy[:, idx] - clean[:, idx]).astype(np.float64)
+         * env.unwrapped.config.obs_scale[idx]).ravel()
+    assert abs(d.std() / 0.01 - 1) < 0.06 and abs(d.mean()) < 4 * 0.01 / np.sqrt(d.size)
+
+
+def test_one_step_env_delay_equals_the_wrapper():
+    """A fixed delay: the env's ``action_delay`` and ``ActionDelay`` both start from a
+    zero-filled queue, so their episodes are identical."""
+    wrapped = _episode(ActionDelay(gymnasium.make(RESTAB, model="quasistatic"), 1), 6)
+    native = _episode(gymnasium.make(RESTAB, model="quasistatic", action_delay=1), 6)
+    assert np.array_equal(wrapped, native)
+
+
+def test_env_options_are_used_where_they_are_equivalent():
+    kw, wd = with_env_delay_noise({"q": 0.3}, 1, 0.01)
+    assert wd == 0 and kw["action_delay"] == 1 and kw["q"] == 0.3
+    assert kw["observation_noise"] == position_noise(0.01)
+    kw, wd = with_env_delay_noise({}, (0, 1), 0.0)  # a drawn delay stays the wrapper's
+    assert wd == (0, 1) and "action_delay" not in kw and "observation_noise" not in kw
+    assert with_env_delay_noise({}, 0, 0.0) == ({}, 0)
+    with pytest.raises(ValueError, match="action_delay"):
+        with_env_delay_noise({"action_delay": 2}, 1, 0.0)

@@ -110,25 +110,27 @@ def rollout(
     """Run one episode per seed with the batch policy ``policy_factory(venv)`` (a callable
     ``obs (B, 16) -> actions (B, dim)``) in a native vector env; ``trace_row``: record that
     row's trajectory (t, p, alpha, u2, u2_eq, l_in, l_eq, u_ref). ``action_delay`` (control
-    steps) and ``observation_noise`` (std in lbar on l_in, u1, u2) are applied as the
-    wrappers of :mod:`training.wrappers` would (row ``i`` seeded with ``seeds[i]``).
+    steps) and ``observation_noise`` (std in lbar on l_in, u1, u2) are the env's own options
+    (:func:`training.wrappers.with_env_delay_noise`; a delay ``(lo, hi)`` drawn per episode
+    is the wrapper's, row ``i`` seeded with ``seeds[i]``).
     ``progress``: a tqdm-like bar, advanced by rows x steps (``rows * max_episode_steps``
     in all)."""
     import envs
     from envs import _kernels as kernels
 
-    from .wrappers import BatchDelayNoise
+    from .wrappers import BatchDelayNoise, with_env_delay_noise
 
     seeds = [int(s) for s in seeds]
     n = len(seeds)
+    # the env's own action_delay / observation_noise; a wrapper only for a per-episode delay
+    env_kwargs, wrapper_delay = with_env_delay_noise(env_kwargs, action_delay,
+                                                     observation_noise)
     venv = _make_vec(env_id, n, env_kwargs)
     max_steps = envs.MAX_EPISODE_STEPS[env_id]
     done_steps = 0
     try:
         obs, _ = venv.reset(seed=seeds, options=reset_options or None)
-        dn = BatchDelayNoise(
-            seeds, venv.single_action_space.shape[0], action_delay, observation_noise
-        )
+        dn = BatchDelayNoise(seeds, venv.single_action_space.shape[0], wrapper_delay)
         obs = dn.observe(obs)
         policy = policy_factory(venv)
         done = np.zeros(n, dtype=bool)

@@ -190,20 +190,10 @@ def _sb3_native(env_id, n_envs, seed, env_kwargs, reset_options):
 
     gymnasium = _gym()
 
-    class _SB3VecEnvWithOptions(SB3VecEnv):
-        def __init__(self, venv, options):
-            super().__init__(venv)
-            self.reset_options = dict(options or {}) or None
-
-        def reset(self):
-            obs, _ = self.venv.reset(seed=self._seed, options=self.reset_options)
-            self._seed = None
-            return obs
-
     venv = gymnasium.make_vec(
         env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **(env_kwargs or {})
     )
-    out = _SB3VecEnvWithOptions(venv, reset_options)
+    out = SB3VecEnv(venv, reset_options)
     out.seed(seed)
     return out
 
@@ -234,8 +224,9 @@ def make_vec_env(
     ``VecMonitor``, then ``VecNormalize(**normalize)`` when ``normalize`` is a dict
     (``training=False`` freezes its statistics and returns raw rewards). ``action_delay``
     (control steps, an int or ``(lo, hi)`` per episode) and ``observation_noise`` (std in
-    lbar) wrap the env in :func:`training.wrappers.sb3_delay_noise` (sub-env ``i`` seeded
-    ``seed + i``).
+    lbar on the positions) are the env's own options where they can be (a fixed delay,
+    noise: :func:`training.wrappers.with_env_delay_noise`); a delay drawn per episode wraps
+    the env in :func:`training.wrappers.sb3_delay_noise` (sub-env ``i`` seeded ``seed + i``).
 
     Env arguments are checked by the env (``ValueError`` naming the argument); an argument
     the env does not take is a ``ValueError`` too.
@@ -243,8 +234,12 @@ def make_vec_env(
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
     from .config import check_env_id
+    from .wrappers import sb3_delay_noise, with_env_delay_noise
 
     check_env_id(env_id)
+    # the env's own options for a fixed delay and for noise; the wrapper for a drawn delay
+    env_kwargs, wrapper_delay = with_env_delay_noise(env_kwargs, action_delay,
+                                                     observation_noise)
     try:
         if batched:
             venv = _sb3_native(env_id, n_envs, seed, env_kwargs, reset_options)
@@ -260,10 +255,8 @@ def make_vec_env(
         raise ValueError(
             f"env_kwargs {sorted(env_kwargs or {})} are not all arguments of {env_id}: {exc}"
         ) from None
-    from .wrappers import BatchDelayNoise, sb3_delay_noise
-
-    if BatchDelayNoise([0], 1, action_delay, observation_noise).active:
-        venv = sb3_delay_noise(venv, seed, action_delay, observation_noise)
+    if wrapper_delay:
+        venv = sb3_delay_noise(venv, seed, wrapper_delay)
     venv = VecMonitor(venv)
     if normalize is not None:
         venv = VecNormalize(

@@ -15,7 +15,7 @@ deterministic=True)`` up to round-off (tested).
 
 :func:`load_shipped_policy` returns the shipped policy of an env id (``training/policies/
 <task>.npz``) as a callable ``obs -> action``, or None when the project ships none;
-``rodsleeve demo`` runs it (through :func:`envs.policies.best_policy`).
+``rodsleeve demo`` runs it (through ``training.cli_demo.best_policy``).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ __all__ = [
     "export_policy",
     "load_shipped_policy",
     "env_ranges",
+    "model_family",
     "policy_fits_env",
     "shipped_policy_path",
     "shipped_scene",
@@ -316,11 +317,35 @@ _RANGE_NAMES = {"alpha": "tilt", "tilt": "tilt range", "damping": "damping",
                 "reference amplitude"}
 
 
+#: Models a policy may move between: the modal model and the reference (the converged end of
+#: the same modal family: the same equations, more modes, finer substeps) are one family; the
+#: quasistatic model (no inertia: no axial vibration to shape) and the adaptive ``auto`` model
+#: (quasistatic while that is valid, dynamic otherwise: its dynamic observations and its
+#: state change with the switch) are each their own.
+_MODEL_FAMILIES = {"modal": "modal", "reference": "modal", "quasistatic": "quasistatic",
+                   "auto": "auto"}
+_MODEL_MISMATCH_WHY = {
+    "auto": " (adaptive: quasistatic while that is valid, dynamic otherwise; a different "
+            "model from the fixed modal one: build the env with model='modal' or retrain "
+            "on auto)",
+    "quasistatic": " (no inertia: the trained schedule's speed limit does not exist there)",
+}
+
+
+def model_family(model: str) -> str:
+    """The family of a model name (``modal`` and ``reference`` are one; ``quasistatic`` and
+    ``auto`` each their own): a policy fits an env of its training model's family only."""
+    if model not in _MODEL_FAMILIES:
+        raise ValueError(f"model = {model!r} is not allowed; allowed: {sorted(_MODEL_FAMILIES)}")
+    return _MODEL_FAMILIES[model]
+
+
 def policy_fits_env(policy: NumpyPolicy, env, options: dict | None = None) -> tuple[bool, str]:
     """``(fits, reason)``: whether ``env`` (reset with ``options``, else with the options of
     its ``ResetOptions`` wrapper) is a scene the policy was trained for: the same task, a
-    dynamic model if it was trained on one (``modal`` or ``reference``; a policy trained on
-    the modal model is not valid on the quasistatic one, whose speed limit it does not know),
+    model of its training model's family (:func:`model_family`: ``modal`` and ``reference``
+    are one; a policy trained on the modal model is not valid on the quasistatic one, whose
+    speed limit it does not know, nor on the adaptive ``auto`` one, a different model),
     the same ``q``, ``lhat``, ``dt``, ``max_load_rate`` and number of actions, and every
     range the env draws from (tilt, Tilt's steering range, damping, Track's reference period
     and amplitude; :func:`env_ranges`) inside the trained one (:func:`trained_ranges`). The
@@ -332,11 +357,11 @@ def policy_fits_env(policy: NumpyPolicy, env, options: dict | None = None) -> tu
 
     if env_slug(meta.get("env_id", "")) != cfg.task:
         return False, f"trained on {meta.get('env_id')!r}, not the {cfg.task} task"
-    trained_dynamic = kw.get("model", "modal") in ("modal", "reference")
-    if trained_dynamic != cfg.dynamic:
+    trained_model = str(kw.get("model", "modal"))
+    if model_family(trained_model) != model_family(cfg.model_kind):
         return False, (
-            f"trained on the {kw.get('model', 'modal')} model, the env uses the "
-            f"{cfg.model_kind} model"
+            f"trained on the {trained_model} model, the env uses the {cfg.model_kind} model"
+            + _MODEL_MISMATCH_WHY.get(cfg.model_kind, "")
         )
     if cfg.action_dim != policy.act_dim:
         return False, (
@@ -378,6 +403,7 @@ def shipped_scene(env_id: str) -> dict | None:
         return None
     kw = dict((NumpyPolicy(path).meta.get("config") or {}).get("env_kwargs") or {})
     kw.pop("reward_weights", None)
+    kw.setdefault("model", "modal")  # the trained model (the exports' default), explicitly
     if "alpha" in kw and "tilt_range" not in kw and env_slug(env_id) == "tilt":
         # the trained tilt range: the env's default (alpha - 10 deg, alpha) at the trained alpha
         kw["tilt_range"] = [float(kw["alpha"]) - math.radians(10.0), float(kw["alpha"])]

@@ -10,7 +10,18 @@ options, action latency and sensor noise.
   the load). ``d`` is fixed, or drawn per episode from ``{lo, ..., hi}``.
 - :class:`ObservationNoise`: Gaussian noise of standard deviation ``std`` [lbar] on the
   measured positions (``l_in``, ``u1``, ``u2``: :data:`NOISY_OBS`); the other entries (load,
-  tilt, rates, model quantities) are exact.
+  tilt, rates, model quantities) are exact. The envs scale their observations (``obs = raw /
+  scale``, ``envs.base.observation_scales``: 1 for ``l_in``, 1/4 for ``u1``, ``u2``), so the
+  noise added to an observed entry is ``std / scale``: ``std`` in lbar on the raw value.
+
+The envs have the same two things as options (``action_delay=d``, a fixed delay with a
+zero-filled queue, as :class:`ActionDelay`; ``observation_noise``, one std per entry in
+observation units: :func:`position_noise` gives the one equal to ``std`` lbar on the
+positions). The project's evaluation and training use the env options wherever they are
+equivalent (a fixed delay; noise); the wrappers remain for what the options cannot do: a
+delay drawn per episode from ``(lo, hi)`` (the robust training configs' ``[0, 1]``), and
+rl-zoo3's ``env_wrapper`` entries. The env's noise comes from the env's own seeded generator
+(the wrapper's from its own), so the two agree in distribution, not draw for draw.
 
 Seeding: each wrapper owns a generator seeded at ``reset(seed=s)`` with ``(s, tag)`` (tag:
 :data:`DELAY_TAG`, :data:`NOISE_TAG`), so the delays and noise of an episode follow from its
@@ -37,6 +48,9 @@ __all__ = [
     "ResetOptions",
     "check_delay",
     "check_noise",
+    "position_noise",
+    "sb3_delay_noise",
+    "with_env_delay_noise",
 ]
 
 #: Observation entries that observation noise perturbs (positions in lbar).
@@ -90,6 +104,47 @@ def check_noise(std) -> float:
     return val
 
 
+def _default_scales():
+    """(NO,) the observation scales of the default scene (entries 4..6, the positions, are the
+    same for every task and scene: 1, 1/4, 1/4)."""
+    from envs.base import observation_scales
+
+    return observation_scales("restabilize")
+
+
+def position_noise(std) -> list:
+    """The env option ``observation_noise`` (one standard deviation per observed entry, in
+    observation units) equal to :class:`ObservationNoise` ``(std)``: ``std`` [lbar] on the raw
+    ``l_in``, ``u1``, ``u2`` (``std / scale`` on the observed entry), 0 on the others."""
+    std = check_noise(std)
+    scales = _default_scales()
+    out = np.zeros(len(scales))
+    idx = _noisy_idx()
+    out[idx] = std / scales[idx]
+    return out.tolist()
+
+
+def with_env_delay_noise(env_kwargs, action_delay=0, observation_noise=0.0):
+    """``(env_kwargs, wrapper_delay)``: ``env_kwargs`` with the env's own options for what
+    they can do (a fixed ``action_delay``; ``observation_noise`` [lbar on the positions] as
+    :func:`position_noise`), and the delay that a wrapper must still apply (``(lo, hi)`` drawn
+    per episode when ``lo < hi``, else 0). An option already in ``env_kwargs`` together with
+    a nonzero argument is a ``ValueError`` (the two would add up)."""
+    lo, hi = check_delay(action_delay)
+    std = check_noise(observation_noise)
+    kw = dict(env_kwargs or {})
+    for key, val in (("action_delay", hi), ("observation_noise", std)):
+        if val and key in kw:
+            raise ValueError(f"{key} is given twice: env_kwargs {key} = {kw[key]!r} and "
+                             f"{key} = {val!r}; allowed: one of them")
+    wrapper_delay = (lo, hi) if lo < hi else 0
+    if lo == hi and lo:
+        kw["action_delay"] = lo
+    if std:
+        kw["observation_noise"] = position_noise(std)
+    return kw, wrapper_delay
+
+
 def _rng(seed, tag):
     return np.random.default_rng([int(seed), tag])
 
@@ -141,10 +196,12 @@ class ObservationNoise(gymnasium.Wrapper):
         self.std = check_noise(std)
         self._rng = None
         self._idx = _noisy_idx(tuple(entries))
+        # std in raw units: divided by each entry's observation scale
+        self._sigma = self.std / np.asarray(env.unwrapped.config.obs_scale, float)[self._idx]
 
     def _noisy(self, obs):
         o = np.array(obs, dtype=np.float64)
-        o[self._idx] += self.std * self._rng.standard_normal(len(self._idx))
+        o[self._idx] += self._sigma * self._rng.standard_normal(len(self._idx))
         return o.astype(np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -166,12 +223,16 @@ class BatchDelayNoise:
 
     ``seeds``: the rows' first reset seeds; ``act_dim``: the action dimension. Call
     :meth:`observe` on every observation, :meth:`act` on every chosen action, and
-    :meth:`reset_rows` when rows start a new episode without a seed (autoreset)."""
+    :meth:`reset_rows` when rows start a new episode without a seed (autoreset).
+    ``scales``: the env's observation scales (``config.obs_scale``; default: those of the
+    default scene, which for the positions are every scene's)."""
 
-    def __init__(self, seeds, act_dim: int, delay=0, std=0.0, entries=NOISY_OBS):
+    def __init__(self, seeds, act_dim: int, delay=0, std=0.0, entries=NOISY_OBS, scales=None):
         self.delay_range = check_delay(delay)
         self.std = check_noise(std)
         self._idx = _noisy_idx(tuple(entries))
+        scales = _default_scales() if scales is None else np.asarray(scales, float)
+        self._sigma = self.std / scales[self._idx]
         seeds = [int(s) for s in seeds]
         n = len(seeds)
         self._delay_rngs = [_rng(s, DELAY_TAG) for s in seeds]
@@ -203,7 +264,7 @@ class BatchDelayNoise:
         sel = range(len(self._noise_rngs)) if rows is None else rows
         for j, i in enumerate(sel):
             r = j if rows is not None else i
-            o[r, self._idx] += self.std * self._noise_rngs[i].standard_normal(len(self._idx))
+            o[r, self._idx] += self._sigma * self._noise_rngs[i].standard_normal(len(self._idx))
         return o.astype(np.float32)
 
     def act(self, actions: np.ndarray) -> np.ndarray:
