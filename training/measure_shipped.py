@@ -1,0 +1,109 @@
+"""Measure a shipped (or any exported) policy on its task's true scene distribution.
+
+``python -m training.measure_shipped --task restabilize --episodes 300 --reference-episodes 100
+--seed 30000`` runs the policy (``training/policies/<task>.npz``, or ``--policy FILE``) with
+the scenes of its training config (``env_kwargs`` and reset options: e.g. Restabilize's tilt
+drawn in 19..21 deg for the whole episode, damping 0.04..0.06) on the fresh episodes ``seed,
+seed + 1, ...`` under five conditions: its training model with action delay 0 and 1 control
+step and with 0.01 lbar of position noise (the envs' own ``action_delay`` and
+``observation_noise`` options, :func:`training.wrappers.with_env_delay_noise`), and
+``model="reference"`` with delay 0 and 1 on the first ``--reference-episodes``. Restabilize
+rows on the training model also give success and mean time by drawn tilt (0.5 deg bins).
+One JSON object per condition is printed (``--out FILE``: also written as a list).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["measure", "main"]
+
+TASKS = ("restabilize", "tilt", "track")
+
+
+def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
+    """Restabilize: (episodes, successes, mean time) per 0.5 deg bin of the drawn tilt."""
+    import gymnasium
+
+    import envs  # noqa: F401  (registration)
+
+    env = gymnasium.make(env_id, **env_kwargs)
+    alpha = np.degrees([env.unwrapped.reset(seed=s, options=options or None)[1]["alpha"]
+                        for s in seeds])
+    ok = np.array([o == "success" for o in batch.outcomes])
+    lo, hi = math.floor(alpha.min() * 2) / 2, math.ceil(alpha.max() * 2) / 2
+    out = {}
+    for a in np.arange(lo, hi, 0.5):
+        m = (alpha >= a) & (alpha < a + 0.5)
+        if m.any():
+            t = batch.restabilize_time[m & ok]
+            out[f"{a:.1f}-{a + 0.5:.1f}"] = dict(episodes=int(m.sum()), successes=int(ok[m].sum()),
+                                                 mean_time=float(t.mean()) if t.size else None)
+    return out
+
+
+def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed: int = 30000,
+            policy_path: str | None = None, progress=print) -> list:
+    """The rows (dicts) described in the module docstring."""
+    from .evaluate import rollout, stats_of
+    from .policies import NumpyPolicy, load_shipped_policy
+
+    if task not in TASKS:
+        raise ValueError(f"task = {task!r} is not allowed; allowed: {', '.join(TASKS)}")
+    env_id = f"RodSleeve/{task.capitalize()}-v0"
+    pol = load_shipped_policy(env_id) if policy_path is None else NumpyPolicy(policy_path)
+    if pol is None:
+        raise ValueError(f"no shipped policy for {env_id}; give --policy FILE")
+    cfg = pol.meta.get("config") or {}
+    kw0 = dict(cfg.get("env_kwargs") or {})
+    opts = dict(cfg.get("reset_options") or {})
+    own = str(kw0.pop("model", "modal"))
+    conds = [(own, 0, 0.0, episodes), (own, 1, 0.0, episodes), (own, 0, 0.01, episodes),
+             ("reference", 0, 0.0, reference_episodes), ("reference", 1, 0.0, reference_episodes)]
+    rows = []
+    for model, delay, noise, n in conds:
+        if n <= 0:
+            continue
+        seeds = list(range(seed, seed + n))
+        t0 = time.perf_counter()
+        batch = rollout(env_id, {**kw0, "model": model}, opts, lambda v: pol, seeds,
+                        action_delay=delay, observation_noise=noise)
+        st = stats_of(batch, "agent", "agent", task, {}).to_dict()
+        row = dict(task=task, model=model, action_delay=delay, noise_lbar=noise, seed=seed,
+                   wall_s=round(time.perf_counter() - t0, 1),
+                   **{k: v for k, v in st.items()
+                      if k not in ("outcomes", "restabilize_times", "returns", "params",
+                                   "name", "kind")})
+        if task == "restabilize" and model == own:
+            row["by_tilt_deg"] = _tilt_bins(env_id, {**kw0, "model": model}, opts, seeds, batch)
+        progress(json.dumps(row))
+        rows.append(row)
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m training.measure_shipped",
+                                 description=__doc__.split("\n\n")[0])
+    ap.add_argument("--task", choices=TASKS, required=True)
+    ap.add_argument("--episodes", type=int, default=300)
+    ap.add_argument("--reference-episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=30000)
+    ap.add_argument("--policy", default=None, help="an exported .npz (default: the shipped one)")
+    ap.add_argument("--out", default=None, help="also write the rows to this JSON file")
+    a = ap.parse_args(argv)
+    rows = measure(a.task, a.episodes, a.reference_episodes, a.seed, a.policy,
+                   progress=lambda line: print(line, flush=True))
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump(rows, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
