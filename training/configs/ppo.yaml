@@ -33,6 +33,10 @@ RodSleeve/Restabilize-v0:
     # failures must cost more than the time a slow success takes (default weights: a quick
     # ejection would pay better than a success after 25 T0)
     reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
+    # train on the fixed-substep Ritz model (time_tol 0: about 6x faster than the
+    # error-controlled default); the shipped policy is checked on model="reference"
+    # (docs/training.md: 100% at 7.69 T0 here, 8.02 T0 there)
+    time_tol: 0.0
   env_wrapper:
     - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
 
