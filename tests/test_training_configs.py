@@ -89,6 +89,7 @@ def test_project_layout_still_resolves_to_the_same_entry(tmp_path):
         "RodSleeve/Restabilize-v0:\n  n_timesteps: !!float 6e6\n  eval_freq: 250000\n"
         "  env_kwargs:\n    alpha_range: [0.33161255787892263, 0.3665191429188092]\n"
         "    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}\n"
+        "    time_tol: 0.0\n"
         "  reset_options:\n    damping: [0.04, 0.06]\n"
     )
     assert resolve_config("ppo", RESTAB, path) == resolve_config("ppo", RESTAB)
