@@ -15,6 +15,7 @@ import pytest
 import envs  # noqa: F401
 from dynamics.model import SET_SUBSTEP_SCALE, SET_TIME_TOL
 from envs.base import EnvConfig
+from tests.test_golden_envs import rollout as golden_rollout
 from tests.tolerances import ENVERR_RESTABILIZE_TIME_REL
 
 FIXED_GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_envs_fixed_substeps.json"
@@ -39,24 +40,8 @@ def test_time_tol_keyword_and_its_errors():
 
 
 def _rollout(task, model, **kw):
-    """As tests/test_golden_envs.py's rollout, with env keywords."""
-    env = gymnasium.make(f"RodSleeve/{task}-v0", model=model, **kw)
-    rng = np.random.default_rng(3)
-    obs, _ = env.reset(seed=3)
-    rec = {"obs": [obs.astype(float).tolist()], "reward": [], "terminated": [], "info": []}
-    for _ in range(25):
-        a = rng.uniform(-0.2, 0.6, env.action_space.shape).astype(np.float32)
-        obs, r, te, tr, info = env.step(a)
-        rec["obs"].append(obs.astype(float).tolist())
-        rec["reward"].append(float(r))
-        rec["terminated"].append(bool(te))
-        rec["info"].append({k: (v if isinstance(v, str) else float(v))
-                            for k, v in sorted(info.items())
-                            if isinstance(v, (str, float, int, np.floating))})
-        if te or tr:
-            break
-    env.close()
-    return json.loads(json.dumps(rec))
+    """tests/test_golden_envs.py's rollout, with env keywords, as the JSON file holds it."""
+    return json.loads(json.dumps(golden_rollout(task, model, **kw)))
 
 
 @pytest.mark.parametrize("key", sorted(json.loads(FIXED_GOLDEN.read_text())))

@@ -21,12 +21,12 @@ CASES = [(task, model) for task in ("Restabilize", "Tilt", "Track")
          for model in ("quasistatic", "modal", "reference", "auto")]
 
 
-def rollout(task, model):
+def rollout(task, model, **env_kwargs):
     import gymnasium
 
     import envs  # noqa: F401
 
-    env = gymnasium.make(f"RodSleeve/{task}-v0", model=model)
+    env = gymnasium.make(f"RodSleeve/{task}-v0", model=model, **env_kwargs)
     rng = np.random.default_rng(SEED)
     obs, _ = env.reset(seed=SEED)
     rec = {"obs": [obs.astype(float).tolist()], "reward": [], "terminated": [], "info": []}
