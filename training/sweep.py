@@ -335,6 +335,8 @@ def run_sweep(spec: SweepSpec) -> SweepResult:
     from .factory import require_training_deps, run_name
 
     _check(spec)
+    if spec.config is not None:  # Ray workers run in their own folders: an absolute path
+        spec = dataclasses.replace(spec, config=str(pathlib.Path(spec.config).resolve()))
     require_training_deps("rodsleeve sweep")
     points = grid_points(dict(spec.grid))
     if spec.backend == "ray":  # fail before writing anything when Ray is missing
