@@ -114,10 +114,10 @@ def measure_slow_schedule(env_id, repeats=5):
             t0 = time.perf_counter()
             for a in actions:
                 if model == "auto":
-                    kernels.step_auto(a, e._cfg, e._est, e._tab, e._bounds, *e._margs,
+                    kernels.step_auto(a, e._consts, e._episode, e._tab, e._bounds, *e._margs,
                                       c.projection, e._work, e._obs, e._info)
                 else:
-                    kernels.step_qs(a, e._cfg, e._est, e._tab, e._bounds, e._obs, e._info)
+                    kernels.step_qs(a, e._consts, e._episode, e._tab, e._bounds, e._obs, e._info)
             best = min(best, (time.perf_counter() - t0) / len(actions) * 1e6)
         out.append(best)
     return out[0], out[1]

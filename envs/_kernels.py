@@ -25,8 +25,9 @@ two): ``obs[i] = clip(value_i, bounds[0, i], bounds[1, i]) / bounds[2, i]`` as f
 
 Outcomes (return value): :class:`Outcome` (0 running, 1 success, the failures 2 ejected,
 3 jumped, 4 fully inserted, 5 diverged, 6 quasistatic-invalid, 7 invalid input; 8 truncated,
-reported by the Python layer). The Python layer keeps its historical attribute names for
-these arrays (``_cfg``, ``_est`` of the envs).
+reported by the Python layer). The envs hold these arrays under the same names
+(``_consts``, ``_episode``; :class:`envs.base.EnvConfig` the ``consts_template`` each reset
+starts from).
 """
 
 # ruff: noqa: F821  (the C_*/E_*/I_* index constants are generated from the layouts)
@@ -83,7 +84,7 @@ OUTCOME_TRUNCATED = int(Outcome.TRUNCATED)
 # constants ``C_<name>``, ``E_<name>``, ``I_<name>`` are generated below (tested: the
 # constants numba compiles are these positions).
 #: ``consts``: the env's constants and the episode's scene.
-CFG_FIELDS = (
+CONSTS_FIELDS = (
     'TASK', 'DYNAMIC', 'DT', 'K', 'LHAT', 'DAMP', 'QSP0', 'QSP1', 'QSP2', 'DYP0', 'DYP1', 'DYP2',
     'P_MAX', 'RATE_P', 'ALPHA_LO', 'ALPHA_HI', 'RATE_A', 'ALPHA_START', 'ALPHA_TARGET', 'P_GOAL',
     'STRAIGHT_TOL', 'SETTLE_TOL', 'HOLD_TIME', 'VALIDITY_TOL', 'TILT_TOL', 'JUMP_DWELL',
@@ -96,7 +97,7 @@ CFG_FIELDS = (
 )
 #: ``episode``: the episode state (the quasi-static state follows at ``E_QS``, the model's at
 #: ``E_DYN``). ``ACC_*``: the normalized penalties accumulated so far (each capped at 1).
-EST_FIELDS = (
+EPISODE_FIELDS = (
     'T', 'P', 'ALPHA', 'PRATE', 'ARATE', 'HOLD', 'DWELL', 'STEPS', 'OUTCOME', 'ERR_SUM',
     'U2_ABS_MAX', 'SUCCESS_TIME', 'DELTA', 'SCR0', 'SCR1', 'SCR2', 'SCR3',
     'ACC_TIME', 'ACC_DEVIATION', 'ACC_ACTION', 'ACC_TRACKING', 'MODE', 'SETTLED_TIME',
@@ -118,8 +119,8 @@ def _generate(prefix, fields):
     return len(fields)
 
 
-NC = _generate("C_", CFG_FIELDS)
-E_QS = _generate("E_", EST_FIELDS)
+NC = _generate("C_", CONSTS_FIELDS)
+E_QS = _generate("E_", EPISODE_FIELDS)
 E_DYN = E_QS + qs.QS_STATE_SIZE
 NI = _generate("I_", INFO_FIELDS)
 _INFO_RENAME = {"SWITCHES": "model_switches", "REWARD": "reward",
@@ -975,19 +976,31 @@ def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, d
 
 
 def _reset_rows(mask, consts, episode, tab, bounds, obs, info, outcome):
-    """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value."""
+    """:func:`reset_scene` for the rows with ``mask[b]``; ``outcome[b]`` its return value.
+    Returns the number of rows whose scene has no goal (0)."""
+    failed = 0
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
-            outcome[b] = reset_scene(consts[b], episode[b], tab, bounds, obs[b], info[b])
+            o = reset_scene(consts[b], episode[b], tab, bounds, obs[b], info[b])
+            outcome[b] = o
+            if o != 0:
+                failed += 1
+    return failed
 
 
 def _reset_drawn_rows(mask, template, scene_tab, draws, consts, episode, tab, bounds, obs, info,
                       outcome):
-    """:func:`reset_drawn` for the rows with ``mask[b]`` (``draws`` (B, n_draws))."""
+    """:func:`reset_drawn` for the rows with ``mask[b]`` (``draws`` (B, n_draws)). Returns
+    the number of rows whose scene has no goal (0)."""
+    failed = 0
     for b in numba.prange(mask.shape[0]):
         if mask[b]:
-            outcome[b] = reset_drawn(template, scene_tab, draws[b], consts[b], episode[b], tab,
-                                     bounds, obs[b], info[b])
+            o = reset_drawn(template, scene_tab, draws[b], consts[b], episode[b], tab, bounds,
+                            obs[b], info[b])
+            outcome[b] = o
+            if o != 0:
+                failed += 1
+    return failed
 
 
 def _compile(loop, name, parallel):

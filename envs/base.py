@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -389,7 +390,7 @@ class EnvConfig:
             self.rod_model = None
             self.n_dyn = 0
             self.work_size = 1
-        self.n_est = kernels.E_DYN + self.n_dyn
+        self.episode_size = kernels.E_DYN + self.n_dyn
         # ---- the oracle's per-scene goal, cached on a grid of the tilts an episode can have
         self._build_scene_grid()
         # ---- tables and bounds
@@ -406,7 +407,7 @@ class EnvConfig:
         self.obs_low = (self.bounds[0] / self.obs_scale).astype(np.float32)
         self.obs_high = (self.bounds[1] / self.obs_scale).astype(np.float32)
         self.observation_noise = self._noise(args["observation_noise"])
-        self.cfg_template = self._cfg()
+        self.consts_template = self._build_consts()
 
     def _noise(self, value):
         """``observation_noise``: one standard deviation, or one per observed quantity."""
@@ -500,15 +501,15 @@ class EnvConfig:
         p_top = 0.995 / math.cos(hi)
         self._table = oracle_table(self.q, self.lhat, lo, hi, p_top)
         self.p_bound = max(self.p_bound, 1.0 / math.cos(hi))
-        if getattr(self, "cfg_template", None) is not None:  # grown by a reset option
-            self._write_table_grid(self.cfg_template)
+        if getattr(self, "consts_template", None) is not None:  # grown by a reset option
+            self._write_table_grid(self.consts_template)
 
     @property
     def table(self):
         return self._table
 
     # ------------------------------------------------------------------ packed constants
-    def _cfg(self):
+    def _build_consts(self):
         c = np.zeros(kernels.NC)
         c[kernels.C_TASK] = _TASK_IDS[self.task]
         c[kernels.C_DYNAMIC] = 1.0 if self.dynamic else 0.0
@@ -636,7 +637,7 @@ class EnvConfig:
         lo, hi = lo_hi
         return lo if hi == lo else lo + (hi - lo) * rng.random()
 
-    def apply_scene(self, cfg_row, scene):
+    def apply_scene(self, consts_row, scene):
         """Write a drawn scene into one row of packed constants: the tilt (held fixed for the
         whole episode by the fixed-tilt tasks), the oracle's goal from the scene cache, the
         reference and the damping (tables grown if needed)."""
@@ -645,25 +646,25 @@ class EnvConfig:
             lo, hi = self.tilt_lo, self.tilt_hi
         else:
             lo = hi = a
-        cfg_row[kernels.C_ALPHA_LO] = lo
-        cfg_row[kernels.C_ALPHA_HI] = hi
+        consts_row[kernels.C_ALPHA_LO] = lo
+        consts_row[kernels.C_ALPHA_HI] = hi
         if not self._table.covers(lo, hi):
             self._ensure_table(lo, hi)
-            self._write_table_grid(cfg_row)
+            self._write_table_grid(consts_row)
         goal, u2m, th_end = self.scene_goal(a)
         if not math.isfinite(goal):
             raise ValueError(f"alpha = {a:g} rad has no goal at q = {self.q:g}; allowed: the "
                              f"usable tilts [{self.usable_alpha[0]:g}, "
                              f"{self.usable_alpha[1]:g}] rad")
-        cfg_row[kernels.C_P_GOAL] = goal
-        cfg_row[kernels.C_U2_TRACK_MAX] = u2m
-        cfg_row[kernels.C_THETA_TRACK_MAX] = th_end
-        cfg_row[kernels.C_ALPHA_START] = a
-        cfg_row[kernels.C_ALPHA_TARGET] = a
-        cfg_row[kernels.C_REF_PERIOD] = scene["reference_period"]
-        cfg_row[kernels.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
-        cfg_row[kernels.C_DAMP] = scene["damping"]
-        cfg_row[kernels.C_DYP0 + 2] = scene["damping"]
+        consts_row[kernels.C_P_GOAL] = goal
+        consts_row[kernels.C_U2_TRACK_MAX] = u2m
+        consts_row[kernels.C_THETA_TRACK_MAX] = th_end
+        consts_row[kernels.C_ALPHA_START] = a
+        consts_row[kernels.C_ALPHA_TARGET] = a
+        consts_row[kernels.C_REF_PERIOD] = scene["reference_period"]
+        consts_row[kernels.C_REF_AMP_FRACTION] = scene["reference_amplitude"]
+        consts_row[kernels.C_DAMP] = scene["damping"]
+        consts_row[kernels.C_DYP0 + 2] = scene["damping"]
 
     def model_arrays(self):
         m = self.rod_model
@@ -734,6 +735,21 @@ def _import_gym():
     return gymnasium
 
 
+def _import_time_limit():
+    from gymnasium.wrappers import TimeLimit
+
+    return TimeLimit
+
+
+_TimeLimit = _import_time_limit()
+#: The code of ``TimeLimit.reset``: its frames on the call stack of a reset are the
+#: ``TimeLimit`` wrappers calling it (:meth:`RodSleeveEnv._find_time_limit`).
+_TIME_LIMIT_RESET = _TimeLimit.reset.__code__
+#: How many calling frames that search looks at (the wrappers between ``TimeLimit`` and the
+#: env take about five: ``OrderEnforcing``, ``PassiveEnvChecker``, ``Wrapper.reset``).
+_TIME_LIMIT_SEARCH_DEPTH = 32
+
+
 class RodSleeveEnv(_import_gym().Env):
     """Base of the three tasks: one rod, one compiled kernel call per step.
 
@@ -744,25 +760,55 @@ class RodSleeveEnv(_import_gym().Env):
     task = "restabilize"
 
     @property
-    def time_limit(self) -> float:
-        """The step count at which ``info["outcome"]`` reads ``"truncated"``: the registered
-        ``max_episode_steps`` of the task (the env cannot see a ``TimeLimit`` wrapper; set
-        ``env.unwrapped.time_limit`` when overriding ``max_episode_steps`` in ``make``)."""
-        return self._time_limit
+    def max_episode_steps(self) -> int | None:
+        """The episode length [control steps] at which the env truncates: that step returns
+        ``truncated = True`` and ``info["outcome"] == "truncated"``. The smallest of the
+        constructor's ``max_episode_steps`` and the limits of the Gymnasium ``TimeLimit``
+        wrappers that call this env's ``reset`` (``gymnasium.make``'s registered limit, or
+        its ``max_episode_steps=K``), found on the call stack at the first ``reset()`` and
+        at every seeded one; ``None``: no limit (a bare env, or ``make(...,
+        max_episode_steps=-1)``). Settable (the env's own limit)."""
+        return None if self._time_limit == math.inf else int(self._time_limit)
 
-    @time_limit.setter
-    def time_limit(self, steps):
-        self._time_limit = check_int("time_limit", steps, 1)
+    @max_episode_steps.setter
+    def max_episode_steps(self, steps):
+        self._own_limit = (math.inf if steps is None else
+                           check_int("max_episode_steps", steps, 1))
+        self._time_limit = min(self._own_limit, self._wrapper_limit)
 
-    def __init__(self, render_mode: str | None = None, **kwargs):
+    #: The older name of :attr:`max_episode_steps`.
+    time_limit = max_episode_steps
+
+    def _find_time_limit(self):
+        """Read the limits of the ``TimeLimit`` wrappers whose ``reset`` is on the call stack
+        (called from :meth:`reset`; the wrappers themselves cannot be reached from inside)."""
+        limit = math.inf
+        try:
+            frame = sys._getframe(2)  # the caller of reset()
+        except ValueError:
+            frame = None
+        for _ in range(_TIME_LIMIT_SEARCH_DEPTH):
+            if frame is None:
+                break
+            if frame.f_code is _TIME_LIMIT_RESET:
+                wrapper = frame.f_locals.get("self")
+                if isinstance(wrapper, _TimeLimit) and wrapper.unwrapped is self:
+                    limit = min(limit, wrapper._max_episode_steps)
+            frame = frame.f_back
+        self._wrapper_limit = limit
+        self._time_limit = min(self._own_limit, limit)
+        self._limit_checked = True
+
+    def __init__(self, render_mode: str | None = None, max_episode_steps: int | None = None,
+                 **kwargs):
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
         self.config = EnvConfig(self.task, **kwargs)
         cfg = self.config
         self.observation_space, self.action_space = cfg.spaces()
-        self._cfg = cfg.cfg_template.copy()
-        self._est = np.zeros(cfg.n_est)
+        self._consts = cfg.consts_template.copy()
+        self._episode = np.zeros(cfg.episode_size)
         self._obs = np.zeros(kernels.NO, dtype=np.float32)
         self._info = np.zeros(kernels.NI)
         self._act = np.zeros(2)
@@ -773,11 +819,11 @@ class RodSleeveEnv(_import_gym().Env):
             self._work = np.zeros(cfg.work_size)
         self._outcome = kernels.OUTCOME_INVALID  # until reset
         self._steps = 0
-        from . import MAX_EPISODE_STEPS
-
-        self._time_limit = MAX_EPISODE_STEPS.get(f"RodSleeve/{self.task.capitalize()}-v0",
-                                                 math.inf)
-        self._no_draws = np.zeros(1)
+        self._wrapper_limit = math.inf
+        self._limit_checked = False
+        self.max_episode_steps = max_episode_steps
+        self._draws = np.zeros(max(cfg.n_draws, 1))
+        self._n_draws = range(cfg.n_draws)
         self._delay = np.zeros((cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
@@ -787,26 +833,34 @@ class RodSleeveEnv(_import_gym().Env):
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if seed is not None or not self._limit_checked:
+            self._find_time_limit()
         cfg = self.config
-        if not options:  # the fast path: draws and goal in the kernel
-            self._tab = cfg.table.tab
-            draws = self.np_random.random(cfg.n_draws) if cfg.n_draws else self._no_draws
-            rc = kernels.reset_drawn(cfg.cfg_template, cfg.scene_goals, draws, self._cfg, self._est,
-                               self._tab, self._bounds, self._obs, self._info)
-            c = self._cfg
-            self.scene = dict(alpha=float(c[kernels.C_ALPHA_START]),
-                              reference_period=float(c[kernels.C_REF_PERIOD]),
-                              reference_amplitude=float(c[kernels.C_REF_AMP_FRACTION]),
-                              damping=cfg.damping)
+        c = self._consts
+        if not options:  # the fast path: draws in Python, the scene and goal in the kernel
+            draws = self._draws
+            if cfg.n_draws:
+                rng = self.np_random
+                for k in self._n_draws:  # the numbers of rng.random(n_draws), one by one
+                    draws[k] = rng.random()
+            rc = kernels.reset_drawn(cfg.consts_template, cfg.scene_goals, draws, c,
+                                     self._episode, self._tab, self._bounds, self._obs,
+                                     self._info)
+            alpha = c.item(kernels.C_ALPHA_START)
+            self.scene = scene = {"alpha": alpha,
+                                  "reference_period": c.item(kernels.C_REF_PERIOD),
+                                  "reference_amplitude": c.item(kernels.C_REF_AMP_FRACTION),
+                                  "damping": cfg.damping}
         else:
-            self.scene = cfg.draw_scene(self.np_random, options)
-            self._cfg[:] = cfg.cfg_template
-            cfg.apply_scene(self._cfg, self.scene)
-            self._tab = cfg.table.tab
-            rc = kernels.reset_scene(self._cfg, self._est, self._tab, self._bounds, self._obs,
-                               self._info)
+            self.scene = scene = cfg.draw_scene(self.np_random, options)
+            c[:] = cfg.consts_template
+            cfg.apply_scene(c, scene)
+            self._tab = cfg.table.tab  # grown if the options ask for a tilt beyond it
+            rc = kernels.reset_scene(c, self._episode, self._tab, self._bounds, self._obs,
+                                     self._info)
+            alpha = c.item(kernels.C_ALPHA_START)
         if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
-            raise RuntimeError(f"the scene {self.scene} has no goal at q = {cfg.q:g}")
+            raise RuntimeError(f"the scene {scene} has no goal at q = {cfg.q:g}")
         self._outcome = kernels.OUTCOME_RUNNING
         self._steps = 0
         if self._delay is not None:
@@ -816,13 +870,9 @@ class RodSleeveEnv(_import_gym().Env):
             self._add_noise(self._obs)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self._reset_info()
-
-    def _reset_info(self):
-        return dict(p_goal=float(self._cfg[kernels.C_P_GOAL]),
-                    alpha=float(self._cfg[kernels.C_ALPHA_START]),
-                    p_max=float(self._cfg[kernels.C_P_MAX]), scene=dict(self.scene),
-                    model=self.config.model_kind, n_modes=self.config.model_modes)
+        return self._obs.copy(), {"p_goal": c.item(kernels.C_P_GOAL), "alpha": alpha,
+                                  "p_max": c.item(kernels.C_P_MAX), "scene": scene.copy(),
+                                  "model": cfg.model_kind, "n_modes": cfg.model_modes}
 
     def step(self, action):
         cfg = self.config
@@ -839,26 +889,27 @@ class RodSleeveEnv(_import_gym().Env):
             self._delay[slot] = a_new
             self._delay_slot = (slot + 1) % cfg.action_delay
         if cfg.adaptive:
-            out = kernels.step_auto(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
-                              cfg.projection, self._work, self._obs, self._info)
+            out = kernels.step_auto(a, self._consts, self._episode, self._tab, self._bounds,
+                                    *self._margs, cfg.projection, self._work, self._obs,
+                                    self._info)
         elif cfg.dynamic:
-            out = kernels.step_dyn(a, self._cfg, self._est, self._tab, self._bounds, *self._margs,
-                             self._work, self._obs, self._info)
+            out = kernels.step_dyn(a, self._consts, self._episode, self._tab, self._bounds,
+                                   *self._margs, self._work, self._obs, self._info)
         else:
-            out = kernels.step_qs(a, self._cfg, self._est, self._tab, self._bounds, self._obs,
-                            self._info)
+            out = kernels.step_qs(a, self._consts, self._episode, self._tab, self._bounds,
+                                  self._obs, self._info)
         self._outcome = out
         self._steps += 1
         if self._noisy:
             self._add_noise(self._obs)
         info = _make_info(self._info, out)
-        if out == kernels.OUTCOME_RUNNING and self._steps >= self._time_limit:
+        truncated = out == kernels.OUTCOME_RUNNING and self._steps >= self._time_limit
+        if truncated:
             info["outcome"] = kernels.OUTCOME_NAMES[kernels.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()
         return (self._obs.copy(), float(self._info[kernels.I_REWARD]),
-                out != kernels.OUTCOME_RUNNING,
-                False, info)
+                out != kernels.OUTCOME_RUNNING, truncated, info)
 
     def _add_noise(self, obs):
         noise = self.np_random.normal(0.0, 1.0, kernels.NO) * self.config.observation_noise
@@ -874,21 +925,21 @@ class RodSleeveEnv(_import_gym().Env):
 
     @property
     def time(self) -> float:
-        return float(self._est[kernels.E_T])
+        return float(self._episode[kernels.E_T])
 
     def get_state(self) -> dict:
         """A copy of the full episode state (for rendering and for restoring)."""
-        return dict(cfg=self._cfg.copy(), est=self._est.copy(), outcome=self._outcome)
+        return dict(consts=self._consts.copy(), episode=self._episode.copy(), outcome=self._outcome)
 
     def quasistatic_state(self) -> np.ndarray:
         from dynamics.quasistatic import QS_STATE_SIZE
 
-        return self._est[kernels.E_QS:kernels.E_QS + QS_STATE_SIZE].copy()
+        return self._episode[kernels.E_QS:kernels.E_QS + QS_STATE_SIZE].copy()
 
     def model_state(self) -> np.ndarray | None:
         """The Ritz model's packed state (``None`` for the quasistatic fidelity; with
         ``model="auto"`` it is meaningful only while ``info["dynamic_active"]``)."""
-        return self._est[kernels.E_DYN:].copy() if self.config.dynamic else None
+        return self._episode[kernels.E_DYN:].copy() if self.config.dynamic else None
 
     # ------------------------------------------------------------------ rendering
     def render(self):
@@ -898,7 +949,7 @@ class RodSleeveEnv(_import_gym().Env):
 
         if self._renderer is None:
             self._renderer = Renderer(self.config)
-        frame = self._renderer.draw(self._cfg, self._est, self._info)
+        frame = self._renderer.draw(self._consts, self._episode, self._info)
         if self.render_mode == "human":
             self._renderer.show(frame)
             return None

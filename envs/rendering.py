@@ -153,16 +153,16 @@ class Renderer:
         _to_px(np.asarray(x, float), np.asarray(y, float), alpha, px, py)
         draw_polyline(self._img, px, py, width, *color)
 
-    def draw(self, cfg_row, est_row, info_row) -> np.ndarray:
+    def draw(self, consts_row, episode_row, info_row) -> np.ndarray:
         """One (400, 400, 3) uint8 frame."""
         cfg = self.config
         img = self._img
         img[:] = 255
-        alpha = float(est_row[kernels.E_ALPHA])
+        alpha = float(episode_row[kernels.E_ALPHA])
         lhat = cfg.lhat
-        qst = est_row[kernels.E_QS:kernels.E_QS + qs.QS_STATE_SIZE]
-        if cfg.dynamic and not (cfg.adaptive and est_row[kernels.E_MODE] == 0.0):
-            y_state = est_row[kernels.E_DYN:]
+        qst = episode_row[kernels.E_QS:kernels.E_QS + qs.QS_STATE_SIZE]
+        if cfg.dynamic and not (cfg.adaptive and episode_row[kernels.E_MODE] == 0.0):
+            y_state = episode_row[kernels.E_DYN:]
             l_in = float(y_state[0])
         else:
             y_state = None
@@ -195,7 +195,7 @@ class Renderer:
             xs, ys = gx, gy
         self._line(xs, ys, alpha, 3.0, (30, 50, 120))
         # load arrow at the tip (vertical in the picture), length ~ p
-        p = float(est_row[kernels.E_P])
+        p = float(episode_row[kernels.E_P])
         tip = (xs[-1], ys[-1])
         ca, sa = math.cos(alpha), math.sin(alpha)
         Lp = 0.35 * p
@@ -220,7 +220,7 @@ class Renderer:
             self._line([Lf - 0.04, Lf, Lf - 0.04], [-0.05, -0.07, -0.09], alpha, 2.5,
                        (20, 160, 60))
         # load bar (top left): p / p_max
-        frac = min(max(p / max(float(cfg_row[kernels.C_P_MAX]), 1e-9), 0.0), 1.0)
+        frac = min(max(p / max(float(consts_row[kernels.C_P_MAX]), 1e-9), 0.0), 1.0)
         img[8:16, 8:8 + int(150 * frac)] = (210, 30, 30)
         img[8:16, 8 + int(150 * frac):158] = (235, 235, 235)
         return img.copy()

@@ -147,8 +147,8 @@ class RodSleeveVectorEnv(VectorEnv):
         self.observation_space = batch_space(obs_space, self.num_envs)
         self.action_space = batch_space(act_space, self.num_envs)
         B = self.num_envs
-        self._cfg = np.tile(cfg.cfg_template, (B, 1))
-        self._est = np.zeros((B, cfg.n_est))
+        self._consts = np.tile(cfg.consts_template, (B, 1))
+        self._episode = np.zeros((B, cfg.episode_size))
         self._all_rows = _read_only(np.ones(B, dtype=np.bool_))  # every env has every key
         self._bufs = [None, None]  # (obs, info, views, refs) used in turn; see the docstring
         self._cur = 0
@@ -170,6 +170,7 @@ class RodSleeveVectorEnv(VectorEnv):
                             or cfg.reference_period[0] != cfg.reference_period[1]
                             or cfg.reference_amplitude[0] != cfg.reference_amplitude[1])
         self._draws = np.zeros((B, max(cfg.n_draws, 1)))
+        self._n_draws = range(cfg.n_draws)
         self._delay = np.zeros((B, cfg.action_delay, 2)) if cfg.action_delay else None
         self._delay_slot = 0
         self._noisy = bool(cfg.observation_noise.any())
@@ -243,34 +244,37 @@ class RodSleeveVectorEnv(VectorEnv):
     def _reset_rows(self, mask: np.ndarray):
         """Reset the sub-envs with ``mask`` (new scenes from their generators, then one
         batched kernel call). Scenes are drawn in Python only for those rows, and only when
-        a range is randomized or reset options were given."""
+        a range is randomized or reset options were given. The step counts of the rows are
+        the caller's (:func:`_settle` zeroes them at an autoreset)."""
         cfg = self.config
-        rows = np.flatnonzero(mask)
-        parallel = rows.size >= _PARALLEL_FROM
+        rows = np.flatnonzero(mask) if (cfg.n_draws or self._options or self._noisy) else None
+        n_rows = np.count_nonzero(mask) if rows is None else rows.size
+        parallel = n_rows >= _PARALLEL_FROM
         if not self._options:  # the fast path: draws in Python, the scene in the kernel
             if cfg.n_draws:
-                for i in rows:  # one draw per new episode, from the sub-env's generator
-                    self._draws[i] = self._rngs[i].random(cfg.n_draws)
-            self._tab = cfg.table.tab
+                draws, rngs = self._draws, self._rngs
+                for i in rows.tolist():  # the numbers of rngs[i].random(n_draws), one by one
+                    rng = rngs[i]
+                    for k in self._n_draws:
+                        draws[i, k] = rng.random()
             reset = kernels.reset_drawn_parallel if parallel else kernels.reset_drawn_serial
-            reset(mask, cfg.cfg_template, cfg.scene_goals, self._draws, self._cfg, self._est,
-                  self._tab, self._bounds, self._obs, self._info, self._outcome)
+            failed = reset(mask, cfg.consts_template, cfg.scene_goals, self._draws,
+                           self._consts, self._episode, self._tab, self._bounds, self._obs,
+                           self._info, self._outcome)
         else:
-            self._cfg[rows] = cfg.cfg_template
+            self._consts[rows] = cfg.consts_template
             for i in rows:  # one draw per new episode (not per step)
                 scene = cfg.draw_scene(self._rngs[i], self._options)
-                cfg.apply_scene(self._cfg[i], scene)
+                cfg.apply_scene(self._consts[i], scene)
             if cfg.table.tab is not self._tab:  # the table grew to cover a new tilt
                 self._tab = cfg.table.tab
                 for i in range(self.num_envs):
-                    cfg._write_table_grid(self._cfg[i])
+                    cfg._write_table_grid(self._consts[i])
             reset = kernels.reset_rows_parallel if parallel else kernels.reset_rows_serial
-            reset(mask, self._cfg, self._est, self._tab, self._bounds, self._obs, self._info,
-                  self._outcome)
-        bad = mask & (self._outcome != 0)
-        if bad.any():  # not reached: EnvConfig refuses scenes without a goal
+            failed = reset(mask, self._consts, self._episode, self._tab, self._bounds,
+                           self._obs, self._info, self._outcome)
+        if failed:  # not reached: EnvConfig refuses scenes without a goal
             raise RuntimeError("a drawn scene has no goal")
-        self._steps[mask] = 0
         if self._delay is not None:
             self._delay[mask] = 0.0
         if self._noisy:
@@ -296,6 +300,7 @@ class RodSleeveVectorEnv(VectorEnv):
         mask = np.ones(self.num_envs, dtype=np.bool_)
         self._rotate(keep_all=False)
         self._reset_rows(mask)
+        self._steps[:] = 0
         self._autoreset[:] = False
         return self._obs, self._infos(self._outcome.copy(), self._all_rows)
 
@@ -332,6 +337,7 @@ class RodSleeveVectorEnv(VectorEnv):
             self._reset_rows(mask)
         finally:
             self._options = kept
+        self._steps[mask] = 0
         self._autoreset[mask] = False
         self._outcome[mask] = 0
         return self._obs, self._infos(self._outcome.copy(), _read_only(mask))
@@ -359,7 +365,7 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[:, slot] = given
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
-        self._step_kernel(self._act, self._cfg, self._est, self._tab, self._bounds,
+        self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
                           *self._model_args, self._obs, self._info, self._outcome, ar)
         if self._noisy:
             for i in np.flatnonzero(~ar):
@@ -391,7 +397,7 @@ class RodSleeveVectorEnv(VectorEnv):
 
         if self._renderer is None:
             self._renderer = Renderer(self.config)
-        return tuple(self._renderer.draw(self._cfg[i], self._est[i], self._info[i])
+        return tuple(self._renderer.draw(self._consts[i], self._episode[i], self._info[i])
                      for i in range(self.num_envs))
 
     def close_extras(self, **kwargs):

@@ -79,7 +79,7 @@ def test_track_reference_parameters_act_and_are_reported(key, values):
 
 
 def kernels_u2_max(env):
-    return env.unwrapped._cfg[kernels.C_U2_TRACK_MAX]
+    return env.unwrapped._consts[kernels.C_U2_TRACK_MAX]
 
 
 def test_tilt_task_target_drawn_from_alpha_range_is_held():
@@ -238,7 +238,7 @@ def _terms_against_formula(env_id, model, actions):
     env.reset(seed=0)
     H, dt = cfg.reward_horizon, cfg.dt
     n_act = cfg.action_dim
-    p_prev, a_prev = 0.0, raw._est[kernels.E_ALPHA]
+    p_prev, a_prev = 0.0, raw._episode[kernels.E_ALPHA]
     acc = dict(time=0.0, deviation=0.0, action=0.0, tracking=0.0)
     for act in actions:
         act = np.asarray(act, dtype=np.float32)
@@ -367,8 +367,8 @@ def test_fully_inserted_and_diverged_end_states_render():
     env.reset(seed=0)
     raw = env.unwrapped
     for y0 in (0.995, -0.9, np.nan):  # near full insertion, ejected, diverged states
-        raw._est[kernels.E_DYN] = y0
-        raw._est[kernels.E_QS + 0] = y0
+        raw._episode[kernels.E_DYN] = y0
+        raw._episode[kernels.E_QS + 0] = y0
         assert env.render().shape == (400, 400, 3)
 
 
@@ -378,7 +378,6 @@ def test_time_limit_reports_truncated():
     assert len(infos) == 800 and infos[-1]["outcome"] == "truncated"
     assert {i["outcome"] for i in infos[:-1]} == {"running"}
     env = gymnasium.make(TRACK, model="quasistatic", max_episode_steps=15)
-    env.unwrapped.time_limit = 15
     infos = _run(env, [[0.0]] * 100)
     assert len(infos) == 15 and infos[-1]["outcome"] == "truncated"
     vec = gymnasium.make_vec(TRACK, num_envs=2, vectorization_mode="vector_entry_point",
@@ -486,11 +485,11 @@ def test_auto_starts_the_dynamic_model_at_the_equilibrium():
     raw = env.unwrapped
     cfg = raw.config
     _run(env, [[0.02]] * 20)  # quasistatic to p = 0.02
-    p, alpha = raw._est[kernels.E_P], raw._est[kernels.E_ALPHA]
+    p, alpha = raw._episode[kernels.E_P], raw._episode[kernels.E_ALPHA]
     n = cfg.model_modes + 1
     q = np.empty(n)
     model = cfg.rod_model
-    kernels._equilibrium_coordinates(q, raw._est, p, alpha, raw._cfg, model, cfg.projection,
+    kernels._equilibrium_coordinates(q, raw._episode, p, alpha, raw._consts, model, cfg.projection,
                                      np.zeros(cfg.work_size))
     ref = solve_static(model, make_params(cfg.q, cfg.lhat, cfg.damping), p, alpha)
     np.testing.assert_allclose(q, ref.state[:n], atol=ENV_AUTO_START_VS_STATIC)

@@ -85,22 +85,22 @@ def test_shipped_policies_see_the_raw_observations_they_were_trained_on(env_id):
 def test_layout_constants_are_what_numba_compiles():
     import numba
 
-    for prefix, fields in (("C_", kernels.CFG_FIELDS), ("E_", kernels.EST_FIELDS),
+    for prefix, fields in (("C_", kernels.CONSTS_FIELDS), ("E_", kernels.EPISODE_FIELDS),
                            ("I_", kernels.INFO_FIELDS)):
         for i, name in enumerate(fields):
             assert getattr(kernels, prefix + name) == i
-    assert len(set(kernels.CFG_FIELDS)) == kernels.NC
-    assert kernels.E_QS == len(kernels.EST_FIELDS) and kernels.NI == len(kernels.INFO_FIELDS)
+    assert len(set(kernels.CONSTS_FIELDS)) == kernels.NC
+    assert kernels.E_QS == len(kernels.EPISODE_FIELDS) and kernels.NI == len(kernels.INFO_FIELDS)
 
     @numba.njit
     def seen():
         return (kernels.C_P_GOAL, kernels.C_SETTLE_HOLD, kernels.E_QS_SAVE0, kernels.E_QS,
                 kernels.I_SWITCHES, kernels.OUTCOME_TRUNCATED)
 
-    assert seen() == (kernels.CFG_FIELDS.index("P_GOAL"), kernels.CFG_FIELDS.index("SETTLE_HOLD"),
-                      kernels.EST_FIELDS.index("QS_SAVE0"), len(kernels.EST_FIELDS),
+    assert seen() == (kernels.CONSTS_FIELDS.index("P_GOAL"), kernels.CONSTS_FIELDS.index("SETTLE_HOLD"),
+                      kernels.EPISODE_FIELDS.index("QS_SAVE0"), len(kernels.EPISODE_FIELDS),
                       kernels.INFO_FIELDS.index("SWITCHES"), int(kernels.Outcome.TRUNCATED))
     # a kernel reads its fields by these constants: the reset writes p_goal where C_P_GOAL is
     env = gymnasium.make("RodSleeve/Restabilize-v0", model="quasistatic")
     _, info = env.reset(seed=0)
-    assert env.unwrapped._cfg[kernels.C_P_GOAL] == info["p_goal"]
+    assert env.unwrapped._consts[kernels.C_P_GOAL] == info["p_goal"]
