@@ -1,7 +1,8 @@
 """The shared base of the rod-sleeve environments: arguments, scene, spaces, step and reset.
 
-:class:`EnvConfig` checks the constructor arguments (``ValueError`` naming the argument and
-its allowed range, through :mod:`dynamics.validation`), asks the oracle whether the task is
+:class:`EnvConfig` checks the constructor arguments (each by its row of the argument table,
+:mod:`envs.arguments`: a ``ValueError`` naming the argument, its value and its allowed range;
+the ranges that depend on other arguments derived here), asks the oracle whether the task is
 feasible, builds the oracle tables, the model and the packed constants of
 :mod:`envs._kernels`, and draws the per-episode scene. :class:`RodSleeveEnv` (one rod) and
 :class:`envs.vector.RodSleeveVectorEnv` (a batch) both use it, and both step through the same
@@ -20,16 +21,16 @@ from typing import Any
 
 import numpy as np
 
-from dynamics.validation import check_choice, check_int, check_real
+from dynamics.validation import check_choice, check_int
 
 from . import _kernels as kernels
+from .arguments import COMMON, MODELS, Argument, check_number, check_pair
 from .fidelity import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE  # base -> fidelity, never back
 from .tasks import TASKS
 
 __all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
            "check_action", "observation_scales", "reward_bounds", "usable_tilts"]
 
-MODELS = ("quasistatic", "modal", "reference", "auto")
 
 
 #: Default reward weights per task (keys are the ``reward_<name>`` terms in ``info``).
@@ -62,63 +63,19 @@ assert _TASK_IDS == {"restabilize": kernels.TASK_RESTABILIZE, "tilt": kernels.TA
 _HALF_PI = 0.5 * math.pi
 
 
-def _pair(name, value, low, high, unit=""):
-    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]; strings are refused."""
-    if np.ndim(value) == 0:
-        v = _real(name, value, low, high, unit=unit)
-        return v, v
-    vals = list(value)
-    if len(vals) != 2:
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: a number or a pair "
-                         f"(low, high) in [{low:g}, {high:g}] {unit}".rstrip())
-    lo = _real(f"{name}[0]", vals[0], low, high, unit=unit)
-    hi = _real(f"{name}[1]", vals[1], lo, high, unit=unit)
-    return lo, hi
-
-
+#: Every constructor argument, in the order of the docstrings: the common rows
+#: (:data:`envs.arguments.COMMON`), then each task's own (``TaskSpec.arguments``).
+ARGUMENTS: dict[str, Argument] = {a.name: a for a in COMMON}
+for _spec in TASKS.values():
+    ARGUMENTS.update((a.name, a) for a in _spec.arguments)
 #: The arguments of every task (name -> default) and the task-specific ones; any other
 #: keyword, or one of another task, is refused (``ValueError``).
-COMMON_ARGUMENTS = dict(
-    q=0.3, alpha=None, lhat=0.5, damping=0.05, dt=0.05, model="modal", n_modes=4,
-    time_tol=1e-3, tolerance=1e-2, max_load_rate=1.0, reward_weights=None, straight_tol=0.01, settle_tol=0.01,
-    hold_time=None, validity_tol=0.05, jump_dwell=1.0, load_margin=0.25, alpha_range=None,
-    reward_horizon=None, deviation_scale=0.1, action_delay=0, observation_noise=0.0)
-TASK_ARGUMENTS = {name: dict(spec.arguments) for name, spec in TASKS.items()}
-#: The documentation of every argument: name -> (allowed values and unit, meaning); the
-#: class docstrings' argument tables are generated from it (:func:`argument_table`) and
-#: the defaults come from :data:`COMMON_ARGUMENTS` / :data:`TASK_ARGUMENTS`.
-ARGUMENT_DOCS = {
-    "q": ("[0.05, 0.95]", "stiffness ratio 16 k lbar^3 / (27 pi^2 B)"),
-    "alpha": ("usable tilts [rad]", "tilt (Tilt: working tilt > alpha_max(q)); None: default"),
-    "lhat": ("[0.05, 4] lbar", "inside length lhat / lbar"),
-    "damping": ("[0, 10]", "viscous damping c [sqrt(gamma B)/lbar^2]"),
-    "dt": ("(0, 1] T0", "control step"),
-    "model": ("quasistatic|modal|reference|auto", "fidelity (auto: adaptive)"),
-    "n_modes": ("1..32", "modes of the modal model"),
-    "time_tol": ("0 or [1e-12, 0.1] lbar/T0",
-                 "error control of modal / auto's dynamic part; 0: fixed substeps"),
-    "tolerance": ("> 0 lbar", "tip error the dynamic part of model='auto' must meet"),
-    "max_load_rate": ("(0, 100] 1/T0", "load rate at a = 1"),
-    "reward_weights": ("dict", "weights overriding the defaults (keys: the reward terms)"),
-    "straight_tol": ("[1e-4, 0.1] lbar", "straightness of success"),
-    "settle_tol": ("[1e-5, 0.5] lbar", "vibration of success"),
-    "hold_time": ("[0, 1000] T0", "settling hold; None: half the axial period"),
-    "validity_tol": ("[1e-4, 10] lbar", "quasistatic validity bound (auto: switch)"),
-    "jump_dwell": ("[0, 100] T0", "time beyond the saddle that counts as a jump"),
-    "load_margin": ("[0, 0.9]", "p_max as a fraction from p_goal to full insertion"),
-    "alpha_range": ("pair in the usable tilts", "per-episode tilt range (lo, hi) [rad]"),
-    "reward_horizon": ("> 0 T0", "H of the penalties; None: the registered time limit"),
-    "deviation_scale": ("[1e-4, 10] lbar", "deviation at which its penalty saturates"),
-    "action_delay": ("0..100 steps", "whole control steps between an action and its effect"),
-    "observation_noise": ("[0, 10], 1 or 16", "std of Gaussian noise per observed entry"),
-    "tilt_range": ("pair [rad]", "the tilt's range; its low end below alpha_max(q)"),
-    "max_tilt_rate": ("(0, 10] rad/T0", "tilt rate at a = 1"),
-    "tilt_tol": ("(0, 0.2] rad", "tilt tolerance of success"),
-    "control_load": ("True|False", "the agent also sets the load rate"),
-    "load_ramp_time": ("(0, 1e4] T0", "with control_load=False: the load ramp"),
-    "reference_period": ("[0.1, 1e4] T0 or pair", "period of the reference"),
-    "reference_amplitude": ("[0.01, 0.95] or pair", "reference amplitude / u2_max"),
-}
+COMMON_ARGUMENTS = {a.name: a.default for a in COMMON}
+TASK_ARGUMENTS = {name: {a.name: a.default for a in spec.arguments}
+                  for name, spec in TASKS.items()}
+#: name -> (allowed values and unit, meaning): the docstrings' argument tables
+#: (:func:`argument_table`), generated from the rows.
+ARGUMENT_DOCS = {name: (a.allowed_text(), a.meaning) for name, a in ARGUMENTS.items()}
 
 
 def argument_table(task, indent="    "):
@@ -141,8 +98,8 @@ def _default_text(name, default):
 
 
 #: The stiffness ratios and inside lengths the tasks support (tested by the fuzz test).
-Q_RANGE = (0.05, 0.95)
-LHAT_RANGE = (0.05, 4.0)
+Q_RANGE = (ARGUMENTS["q"].low, ARGUMENTS["q"].high)
+LHAT_RANGE = (ARGUMENTS["lhat"].low, ARGUMENTS["lhat"].high)
 #: The reward horizon [T0] per task (the registered time limit at dt = 0.05): every
 #: accumulated penalty reaches its full weight only after this long (docs/envs.md).
 REWARD_HORIZON = {name: spec.reward_horizon for name, spec in TASKS.items()}
@@ -176,19 +133,6 @@ def observation_scales(task, *, max_load_rate=1.0, max_tilt_rate=math.radians(10
     scales[1] = _pow2(max_load_rate)
     scales[3] = 1.0 if spec.fixed_tilt else _pow2(max_tilt_rate)
     return np.array(scales, dtype=float)
-
-
-def _real(name, value, *args, **kwargs):
-    """:func:`check_real` that refuses strings (``"0.5"`` is not a number here)."""
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
-    return check_real(name, value, *args, **kwargs)
-
-
-def _bool(name, value):
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    raise ValueError(f"{name} = {value!r} is not allowed; allowed: True or False")
 
 
 def _modal_projection(model):
@@ -249,7 +193,6 @@ class EnvConfig:
     def __init__(self, task: str, **kwargs):
         from dynamics.equilibrium import alpha_max
         from dynamics.params import spring_stiffness_from_q
-        from dynamics.quasistatic import ALPHA_MIN
 
         self.task = check_choice("task", task, tuple(_TASK_IDS))
         self.spec = TASKS[self.task]
@@ -262,49 +205,29 @@ class EnvConfig:
                                  f"{where}; allowed: {sorted(allowed)}")
         args = dict(allowed, **kwargs)
         self.given = set(kwargs)
-        q, alpha, lhat = args["q"], args["alpha"], args["lhat"]
-        self.q = _real("q", q, *Q_RANGE)
+        # ---- every argument the table bounds alone decide, checked by its row and kept as
+        # the attribute of its name (None: derived below); the rest is derived from them
+        for name in allowed:
+            row = ARGUMENTS[name]
+            if row.kind in ("real", "int", "pair", "choice", "bool"):
+                setattr(self, name, row.check(args[name]))
         self.k_hat = spring_stiffness_from_q(self.q)
         self.alpha_max = alpha_max(self.q).alpha_max
-        self.lhat = _real("lhat", lhat, *LHAT_RANGE, unit="lbar")
-        self.damping = _real("damping", args["damping"], 0.0, 10.0)
-        self.dt = _real("dt", args["dt"], 0.0, 1.0, low_open=True, unit="T0")
-        self.model = check_choice("model", args["model"], MODELS)
-        self.n_modes = check_int("n_modes", args["n_modes"], 1, 32)
-        self.time_tol = _real("time_tol", args["time_tol"], 0.0, 0.1, unit="lbar/T0")
-        if 0.0 < self.time_tol < 1e-12:
-            raise ValueError(f"time_tol = {self.time_tol!r} lbar/T0 is not allowed; allowed: 0 "
-                             "(fixed substeps) or [1e-12, 0.1]")
-        self.tolerance = _real("tolerance", args["tolerance"], 0.0, low_open=True, unit="lbar")
-        self.max_load_rate = _real("max_load_rate", args["max_load_rate"], 0.0, 100.0,
-                                   low_open=True, unit="1/T0")
-        self.straight_tol = _real("straight_tol", args["straight_tol"], 1e-4, 0.1, unit="lbar")
-        self.settle_tol = _real("settle_tol", args["settle_tol"], 1e-5, 0.5, unit="lbar")
-        self.validity_tol = _real("validity_tol", args["validity_tol"], 1e-4, 10.0,
-                                  unit="lbar")
-        self.jump_dwell = _real("jump_dwell", args["jump_dwell"], 0.0, 100.0, unit="T0")
-        self.load_margin = _real("load_margin", args["load_margin"], 0.0, 0.9)
-        self.deviation_scale = _real("deviation_scale", args["deviation_scale"], 1e-4, 10.0,
-                                     low_open=False, unit="lbar")
-        self.reward_horizon = (REWARD_HORIZON[self.task] if args["reward_horizon"] is None else
-                               _real("reward_horizon", args["reward_horizon"], 0.0, 1e6,
-                                     low_open=True, unit="T0"))
-        self.action_delay = check_int("action_delay", args["action_delay"], 0, 100)
-        axial_half_period = math.pi * math.sqrt((1.0 + self.lhat) / self.k_hat)
-        self.hold_time = (axial_half_period if args["hold_time"] is None else
-                          _real("hold_time", args["hold_time"], 0.0, 1000.0, unit="T0"))
+        if self.reward_horizon is None:
+            self.reward_horizon = REWARD_HORIZON[self.task]
+        if self.hold_time is None:  # half the axial period
+            self.hold_time = math.pi * math.sqrt((1.0 + self.lhat) / self.k_hat)
+        alpha = args["alpha"]
         # ---- tilt: the fixed-tilt tasks need a tilt with a goal, at most alpha_max(q);
         # Tilt a working tilt above alpha_max(q) (with a goal) and a range reaching below it
         amax = self.alpha_max
         amax_deg = math.degrees(amax)
         if self.task == "tilt":
             default_alpha = amax + math.radians(3.0)
-            a = _real("alpha", default_alpha if alpha is None else alpha, amax, _HALF_PI,
-                      low_open=True, high_open=True, unit="rad")
-            tilt_range = args["tilt_range"]
-            lo, hi = ((a - math.radians(10.0), a) if tilt_range is None else
-                      _pair("tilt_range", tilt_range, ALPHA_MIN, _HALF_PI - 1e-6, "rad"))
-            lo = max(lo, ALPHA_MIN)
+            a = check_number("alpha", default_alpha if alpha is None else alpha, amax,
+                             _HALF_PI, low_open=True, high_open=True, unit="rad")
+            lo, hi = (a - math.radians(10.0), a) if self.tilt_range is None else self.tilt_range
+            lo = max(lo, ARGUMENTS["tilt_range"].low)
             if not lo < amax:
                 raise ValueError(
                     f"tilt_range = ({lo:g}, {hi:g}) rad has no tilt below alpha_max(q = "
@@ -313,13 +236,6 @@ class EnvConfig:
             if not hi >= a:
                 raise ValueError(f"tilt_range[1] = {hi:g} rad is out of range; allowed: >= "
                                  f"alpha = {a:g} rad (the working tilt)")
-            self.max_tilt_rate = _real("max_tilt_rate", args["max_tilt_rate"], 0.0, 10.0,
-                                       low_open=True, unit="rad/T0")
-            self.tilt_tol = _real("tilt_tol", args["tilt_tol"], 0.0, 0.2, low_open=True,
-                                  unit="rad")
-            self.control_load = _bool("control_load", args["control_load"])
-            self.load_ramp_time = _real("load_ramp_time", args["load_ramp_time"], 0.0, 1e4,
-                                        low_open=True, unit="T0")
             self.usable_alpha = (math.nextafter(amax, 2.0), hi)
         else:
             usable = usable_tilts(self.task, self.q, self.straight_tol)
@@ -333,9 +249,11 @@ class EnvConfig:
                 a = next(x for x in (math.radians(20.0), 0.75 * amax, 0.5 * (u_lo + u_hi))
                          if u_lo <= x <= u_hi)
             else:
-                a = _real("alpha", alpha, u_lo, u_hi, unit="rad (the tilts with a goal at "
-                          f"q = {self.q:g}, straight_tol = {self.straight_tol:g})")
+                a = check_number("alpha", alpha, u_lo, u_hi,
+                                 unit=f"rad (the tilts with a goal at q = {self.q:g}, "
+                                 f"straight_tol = {self.straight_tol:g})")
             lo = hi = a
+            # no tilt control: its settings as the kernel reads them
             self.max_tilt_rate = 0.0
             self.tilt_tol = 0.0
             self.control_load = True
@@ -350,15 +268,14 @@ class EnvConfig:
             unit = (f"rad (the usable tilts at q = {self.q:g}: "
                     + ("above alpha_max, at most tilt_range[1])" if self.task == "tilt"
                        else "those with a goal)"))
-            self.alpha_range = _pair("alpha_range", alpha_range, u_lo, u_hi, unit)
+            self.alpha_range = check_pair("alpha_range", alpha_range, u_lo, u_hi, unit)
         if self.task == "tilt":
             hi = max(hi, self.alpha_range[1])
         self.tilt_lo, self.tilt_hi = lo, hi
-        # ---- Track reference
-        self.reference_period = _pair("reference_period", args.get("reference_period", 20.0),
-                                      0.1, 1e4, "T0")
-        self.reference_amplitude = _pair("reference_amplitude",
-                                         args.get("reference_amplitude", 0.6), 0.01, 0.95)
+        # ---- Track's reference (the other tasks hold its defaults, unused)
+        for name in ("reference_period", "reference_amplitude"):
+            if name not in allowed:
+                setattr(self, name, ARGUMENTS[name].check(ARGUMENTS[name].default))
         # ---- rewards
         w = dict(DEFAULT_REWARD_WEIGHTS[self.task])
         reward_weights = args["reward_weights"]
@@ -370,7 +287,8 @@ class EnvConfig:
                 if key not in w:
                     raise ValueError(f"reward_weights has the key {key!r}; allowed: "
                                      f"{sorted(w)}")
-                w[key] = _real(f"reward_weights[{key!r}]", val, 0.0, 1e6)
+                w[key] = ARGUMENTS["reward_weights"].check_entry(f"reward_weights[{key!r}]",
+                                                                 val)
         self.reward_weights = w
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
@@ -411,15 +329,15 @@ class EnvConfig:
 
     def _noise(self, value):
         """``observation_noise``: one standard deviation, or one per observed quantity."""
+        row = ARGUMENTS["observation_noise"]
         if np.ndim(value) == 0:
-            s = _real("observation_noise", value, 0.0, 10.0)
-            return np.full(kernels.NO, s)
+            return np.full(kernels.NO, row.check_entry("observation_noise", value))
         vals = list(value) if not isinstance(value, (str, bytes)) else [value]
         if len(vals) != kernels.NO:
             raise ValueError(f"observation_noise has {len(vals)} entries; allowed: a number "
                              f"or {kernels.NO} numbers (one per observed quantity), each in "
-                             "[0, 10]")
-        return np.array([_real(f"observation_noise[{i}]", v, 0.0, 10.0)
+                             f"{row.bounds_text()}")
+        return np.array([row.check_entry(f"observation_noise[{i}]", v)
                          for i, v in enumerate(vals)])
 
     # ------------------------------------------------------------------ scene cache
@@ -613,19 +531,20 @@ class EnvConfig:
             u_lo, u_hi = self.usable_alpha
             if self.task == "tilt":  # the tilt range is fixed at construction
                 u_hi = self.tilt_hi
-            a_range = _pair("alpha", options["alpha"], u_lo, u_hi,
-                            f"rad (the usable tilts at q = {self.q:g})")
+            a_range = check_pair("alpha", options["alpha"], u_lo, u_hi,
+                                 f"rad (the usable tilts at q = {self.q:g})")
         else:
             a_range = self.alpha_range
         alpha = self._draw(rng, a_range)
-        per = (_pair("reference_period", options["reference_period"], 0.1, 1e4, "T0")
+        per = (ARGUMENTS["reference_period"].check(options["reference_period"])
                if "reference_period" in options else self.reference_period)
         period = self._draw(rng, per)
-        amp = (_pair("reference_amplitude", options["reference_amplitude"], 0.01, 0.95)
+        amp = (ARGUMENTS["reference_amplitude"].check(options["reference_amplitude"])
                if "reference_amplitude" in options else self.reference_amplitude)
         amplitude = self._draw(rng, amp)
-        dm = (_pair("damping", options["damping"], 0.0, 10.0) if "damping" in options
-              else (self.damping, self.damping))
+        damping = ARGUMENTS["damping"]  # as a range: a number or a pair in its bounds
+        dm = (check_pair("damping", options["damping"], damping.low, damping.high)
+              if "damping" in options else (self.damping, self.damping))
         damping = self._draw(rng, dm)
         return dict(alpha=alpha, reference_period=period, reference_amplitude=amplitude,
                     damping=damping)

@@ -129,4 +129,5 @@ class RestabilizeEnv(RodSleeveEnv):
                                                       argument_table("restabilize").lstrip())
 
     task = "restabilize"
-    spec = TASKS["restabilize"]
+    #: The task's settings (Gymnasium's ``spec`` is the registration's ``EnvSpec``).
+    task_spec = TASKS["restabilize"]

@@ -69,4 +69,5 @@ class TiltEnv(RodSleeveEnv):
                                                       argument_table("tilt").lstrip())
 
     task = "tilt"
-    spec = TASKS["tilt"]
+    #: The task's settings (Gymnasium's ``spec`` is the registration's ``EnvSpec``).
+    task_spec = TASKS["tilt"]

@@ -62,4 +62,5 @@ class TrackEnv(RodSleeveEnv):
                                                       argument_table("track").lstrip())
 
     task = "track"
-    spec = TASKS["track"]
+    #: The task's settings (Gymnasium's ``spec`` is the registration's ``EnvSpec``).
+    task_spec = TASKS["track"]

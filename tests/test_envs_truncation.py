@@ -110,3 +110,13 @@ def test_vector_envs_report_truncated(env_id):
     for i in range(6):
         _, _, te, tr, info = sync.step(a)
     assert tr.all() and not te.any() and list(info["outcome"]) == ["truncated"] * 2
+
+
+def test_a_bare_env_has_gymnasiums_spec_slot():
+    """The task classes' settings are ``task_spec``: ``spec`` stays Gymnasium's (None for a
+    bare env), so that ``TimeLimit(env, k).spec`` works."""
+    env = RestabilizeEnv(model="quasistatic")
+    assert env.spec is None and env.task_spec.name == "restabilize"
+    assert TimeLimit(env, 5).spec is None
+    made = gymnasium.make(IDS[1], model="quasistatic", max_episode_steps=5)
+    assert made.spec.max_episode_steps == 5 and made.unwrapped.spec.id == IDS[1]
