@@ -24,7 +24,8 @@ import time
 
 import numpy as np
 
-__all__ = ["measure_resets", "measure_throughput", "measure_slow_schedule", "main"]
+__all__ = ["measure_resets", "measure_reset_paths", "measure_throughput",
+           "measure_slow_schedule", "main"]
 
 TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
 
@@ -58,6 +59,42 @@ def measure_resets(env_id, model="quasistatic", n_single=2000, num_envs=1024, re
         vec.reset(options={"reset_mask": mask})
     vector = (time.perf_counter() - t0) / (repeats * num_envs) * 1e6
     return single, vector
+
+
+def measure_reset_paths(env_id, model="quasistatic", num_envs=64, batches=200, batch=50):
+    """``(fixed_us, ranged_us, seeded_us, one_row_us)``: microseconds of a single env's
+    ``reset()`` at a fixed scene and with a randomized tilt, of its ``reset(seed=i)`` (a new
+    generator each time: Gymnasium's ``seeding.np_random``), and of the vector env's
+    autoreset of one row (what a step with one finished row adds: ``_reset_rows`` on a
+    one-row mask, draws and kernel; ``num_envs`` rods). Each the least over ``batches``
+    short batches of ``batch`` calls: the cost between the other jobs' time slices, stable
+    on a loaded machine."""
+    import gymnasium
+
+    import envs  # noqa: F401
+
+    def least(f):
+        best = math.inf
+        for _ in range(batches):
+            t0 = time.perf_counter()
+            for i in range(batch):
+                f(i)
+            best = min(best, time.perf_counter() - t0)
+        return best / batch * 1e6
+
+    lo, hi = _alpha_range(env_id)
+    ranged = dict(model=model, alpha_range=(math.radians(lo), math.radians(hi)))
+    fixed = gymnasium.make(env_id, model=model).unwrapped
+    fixed.reset(seed=0)
+    env = gymnasium.make(env_id, **ranged).unwrapped
+    env.reset(seed=0)
+    vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                             **ranged)
+    vec.reset(seed=0)
+    one_row = np.zeros(num_envs, dtype=np.bool_)
+    one_row[0] = True
+    return (least(lambda i: fixed.reset()), least(lambda i: env.reset()),
+            least(lambda i: env.reset(seed=i)), least(lambda i: vec._reset_rows(one_row)))
 
 
 def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0):
@@ -137,6 +174,13 @@ def main(models=("quasistatic", "auto", "modal")):
                                             "quasistatic" else 60)
             print(f"{env_id}, {model}: {single:.1f}, {vector:.1f}; {zero:,.0f}, {rand:,.0f}, "
                   f"{rand / zero:.2f}", flush=True)
+    print("env, model: reset single [us, least of 200 batches]: fixed scene, randomized tilt, "
+          "reset(seed=i); vector autoreset of one row of 64 [us]")
+    for env_id in TASKS:
+        for model in models:
+            fixed, ranged, seeded, one_row = measure_reset_paths(env_id, model)
+            print(f"{env_id}, {model}: {fixed:.1f}, {ranged:.1f}, {seeded:.1f}; {one_row:.1f}",
+                  flush=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

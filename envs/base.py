@@ -542,8 +542,8 @@ class EnvConfig:
         amp = (ARGUMENTS["reference_amplitude"].check(options["reference_amplitude"])
                if "reference_amplitude" in options else self.reference_amplitude)
         amplitude = self._draw(rng, amp)
-        damping = ARGUMENTS["damping"]  # as a range: a number or a pair in its bounds
-        dm = (check_pair("damping", options["damping"], damping.low, damping.high)
+        row = ARGUMENTS["damping"]  # as a range: a number or a pair in its bounds
+        dm = (check_pair("damping", options["damping"], row.low, row.high)
               if "damping" in options else (self.damping, self.damping))
         damping = self._draw(rng, dm)
         return dict(alpha=alpha, reference_period=period, reference_amplitude=amplitude,
@@ -593,7 +593,8 @@ class EnvConfig:
         return dict(task=self.task, q=self.q, alpha=self.alpha, alpha_max=self.alpha_max,
                     lhat=self.lhat, damping=self.damping, dt=self.dt, model=self.model_kind,
                     n_modes=self.model_modes, substep_scale=self.substep_scale,
-                    time_tol=self.model_time_tol, max_load_rate=self.max_load_rate, max_tilt_rate=self.max_tilt_rate,
+                    time_tol=self.model_time_tol, max_load_rate=self.max_load_rate,
+                    max_tilt_rate=self.max_tilt_rate,
                     tilt_range=(self.tilt_lo, self.tilt_hi), straight_tol=self.straight_tol,
                     settle_tol=self.settle_tol, hold_time=self.hold_time,
                     validity_tol=self.validity_tol, reward_weights=dict(self.reward_weights))

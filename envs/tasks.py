@@ -25,9 +25,10 @@ class TaskSpec:
     """The Python settings of one task.
 
     ``arguments``: the task's own constructor arguments (:class:`envs.arguments.Argument`
-    rows, after the common ones); ``extra_obs_raw_bounds``: the raw bounds of observation entries 13-15 (``"p"`` stands for
-    the load bound ``1/cos(alpha_hi)``); ``extra_obs_scales``: their scales (``None``: the
-    reward horizon's power of two); ``fixed_tilt``: the tilt is held at the drawn one (else
+    rows, after the common ones); ``extra_obs_raw_bounds``: the raw bounds of observation
+    entries 13-15 (``"p"`` stands for the load bound ``1/cos(alpha_hi)``);
+    ``extra_obs_scales``: their scales (``None``: the reward horizon's power of two);
+    ``fixed_tilt``: the tilt is held at the drawn one (else
     the agent steers it, Tilt); ``has_success``: a success test and a reward threshold.
     """
 

@@ -97,7 +97,8 @@ def test_layout_constants_are_what_numba_compiles():
         return (kernels.C_P_GOAL, kernels.C_SETTLE_HOLD, kernels.E_QS_SAVE0, kernels.E_QS,
                 kernels.I_SWITCHES, kernels.OUTCOME_TRUNCATED)
 
-    assert seen() == (kernels.CONSTS_FIELDS.index("P_GOAL"), kernels.CONSTS_FIELDS.index("SETTLE_HOLD"),
+    assert seen() == (kernels.CONSTS_FIELDS.index("P_GOAL"),
+                      kernels.CONSTS_FIELDS.index("SETTLE_HOLD"),
                       kernels.EPISODE_FIELDS.index("QS_SAVE0"), len(kernels.EPISODE_FIELDS),
                       kernels.INFO_FIELDS.index("SWITCHES"), int(kernels.Outcome.TRUNCATED))
     # a kernel reads its fields by these constants: the reset writes p_goal where C_P_GOAL is
