@@ -83,6 +83,8 @@ def argument_table(task, indent="    "):
     rows = [(n, _default_text(n, d), *ARGUMENT_DOCS[n])
             for n, d in dict(COMMON_ARGUMENTS, **TASK_ARGUMENTS[task]).items()]
     rows.append(("render_mode", "None", "rgb_array|human", "rendering"))
+    rows.append(("max_episode_steps", "None", ">= 1 steps",
+                 "the env's own time limit (make's TimeLimit is found by itself)"))
     widths = [max(len(r[i]) for r in rows + [("name", "default", "allowed", "meaning")])
               for i in range(4)]
     rule = indent + "  ".join("=" * w for w in widths)
