@@ -4,7 +4,7 @@
 # under latency. `rodsleeve sweep --config training/configs/ppo_robust.yaml --seeds 0-4`
 # trains it on 5 seeds; results in docs/training.md ("Robust Restabilize, 5 seeds").
 default: &default
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 6e6
   n_envs: 32
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
