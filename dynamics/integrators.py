@@ -44,8 +44,10 @@ inside an env step when ``sigma L^2`` falls below ``h / 1.25``, and halved (up t
 
 Error control (``settings[SET_TIME_TOL] = tol > 0``, :func:`_step_controlled`): instead of
 the rule above, the env step is covered by pairs of substeps ``H/2`` whose local error is
-estimated by step doubling against one substep ``H`` and kept below ``0.01 tol H`` on the exit
-and tip positions [lbar]; ``sigma`` then only sets the first trial. The fixed rule
+estimated by step doubling against one substep ``H`` and kept below ``0.1 tol H`` on the exit
+and tip positions [lbar], and the estimated error of the total energy below ``0.03 tol H``
+times the kinetic energy scale of the step (``_TOL_SAFETY``, ``_ENERGY_SAFETY``); ``sigma``
+then only sets the first trial. The fixed rule
 (:func:`_step_fixed`) stays the default of :func:`dynamics.model.make_model` and is
 bit-identical to the integrator before the control was added. Both share the Newton solve
 (:func:`_gauss_solve`). With ``settings[SET_TRACK_POWER] = 1`` either path accumulates the
@@ -165,12 +167,19 @@ _E21 = 1.0 - (1.0 + _C2 - _C1) / (_C2 - _C1)
 _E22 = (1.0 + _C2 - _C1) / (_C2 - _C1)
 
 
-#: The error control's local bound is ``_TOL_SAFETY tol`` per unit time, so that the error
-#: accumulated over runs of tens of T0 (ringing, step loads) stays below ``tol`` (measured:
-#: docs/dynamics.md; 0.1 left 2.3 tol on a ring-down near full insertion, 0.03 1.3 tol;
-#: 0.02 met the positions but left an energy spread of 1.7e-4 of the peak kinetic energy over
-#: 200 T0 deep in the sleeve, 0.01 leaves 7.3e-5).
-_TOL_SAFETY = 0.01
+#: The error control's local bound on the exit and tip positions is ``_TOL_SAFETY tol`` per
+#: unit time, so that the error accumulated over runs of tens of T0 (ringing, step loads)
+#: stays below ``tol`` (measured: docs/dynamics.md; at 0.1 the scene kinds of
+#: tests/test_error_control.py end at 0.02-0.6 tol; 0.01, the factor before the energy
+#: criterion below existed, at 0.01-0.1 tol for 2x the cost).
+_TOL_SAFETY = 0.1
+#: The energy criterion's bound: the step-doubling estimate of the pair's energy error is
+#: kept below ``_ENERGY_SAFETY tol H max(K, E_floor)`` [B/lbar], ``K`` the largest kinetic
+#: energy seen in the env step, ``E_floor = tol x`` the energy scale of the divergence check.
+#: The position bound alone lets the energy of an undamped rod deep in the sleeve random-walk
+#: (1.3e-3 of the peak kinetic energy over 200 T0 at tol 1e-3); with this criterion, 3e-5
+#: (0.01: 3e-5 too, at 10 % more substeps on the standard scene).
+_ENERGY_SAFETY = 0.03
 
 
 @numba.njit(cache=True)
@@ -630,18 +639,39 @@ def _position_difference(qa, qb, model, work, tip_a, tip_b):
 
 
 @numba.njit(cache=True)
+def _total_energy(q, u, P, alpha, params, model, work, qs, en):
+    """``(E, K)``: the total energy ``kinetic + bending + spring + load`` [B/lbar] of ``(q, u)``
+    at the load ``P``, ``alpha`` (:func:`dynamics.model.energies`), and its kinetic part.
+    ``qs`` (2n,), ``en`` (4,) scratch."""
+    n = q.shape[0]
+    for i in range(n):
+        qs[i] = q[i]
+        qs[n + i] = u[i]
+    energies(qs, P, alpha, params, model, work, en)
+    return en[0] + en[1] + en[2] + en[3], en[0]
+
+
+@numba.njit(cache=True)
 def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     r"""The error-controlled substeps (``settings[SET_TIME_TOL] = tol > 0``).
 
     The env step is covered by *pairs* of Gauss substeps ``h = H/2``. Each pair is compared
     with one Gauss step of ``H`` from the same point (step doubling): for a method of order 4
     the pair's local error is ``(y_pair - y_H) / 15`` to leading order. The pair is accepted
-    when that estimate of the exit and tip position error,
-    ``max(|dl_in|, |d tip|) / 15``, is at most ``0.01 tol H`` (an error per unit time, with the
-    safety factor ``_TOL_SAFETY = 0.01``: the global error of runs of tens of T0 then stays
-    below ``tol``, measured in docs/dynamics.md), and the next ``H`` is
-    ``0.9 H (0.01 tol H / est)^{1/4}`` (clipped to [0.2, 4] H), rounded so that the pairs
-    land on the end of the env step. A rejected pair is retried with the smaller ``H`` from the
+    when two estimates hold:
+
+    - positions: ``max(|dl_in|, |d tip|) / 15 <= 0.1 tol H`` [lbar] (an error per unit time,
+      safety factor ``_TOL_SAFETY = 0.1``: the global error of runs of tens of T0 then stays
+      below ``tol``, measured in docs/dynamics.md);
+    - energy: ``|E_pair - E_H| / 15 <= 0.03 tol H max(K, tol E_s)`` [B/lbar], ``E`` the total
+      energy (:func:`_total_energy`) at the pair's end, ``K`` the largest kinetic energy at the
+      accepted points and trial ends of this env step, ``E_s`` the energy scale of the
+      divergence check (``_ENERGY_SAFETY = 0.03``). Phase errors dominate the position
+      estimate; this one bounds the amplitude (energy) error, which otherwise random-walks over
+      long undamped runs deep in the sleeve.
+
+    The next ``H`` is ``0.9 H (bound / est)^{1/4}`` for the tighter of the two (clipped to
+    [0.2, 4] H), rounded so that the pairs land on the end of the env step. A rejected pair is retried with the smaller ``H`` from the
     same formula (a failed Newton solve halves ``H``). The first trial is
     ``H = min(dt, 2 sigma L^2)``: from the state alone, so that a step is a pure function of its
     inputs. Newton's tolerance is ``min(newton_tol, tol / 100)``. The accepted pair's result
@@ -737,6 +767,8 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     n_jac = 0
     power = 0.0
     err_sum = 0.0
+    kin_prev = 0.0
+    kin_new = 0.0
     while npairs > 0:
         h = 0.5 * H
         if need_jac:
@@ -820,7 +852,22 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
         fac = 4.0
         if est > 0.0:
             fac = min(4.0, max(0.2, 0.9 * (bound / est) ** 0.25))
-        if est > bound and H > H_min:
+        # ---- the energy criterion: step doubling on the total energy at the pair's end
+        te = (t + H) / dt
+        e_pair, k_pair = _total_energy(qp, up, k * (p0 + (p1 - p0) * te),
+                                       alpha0 + (alpha1 - alpha0) * te, params, model, work,
+                                       qs, en)
+        e_H, k_H = _total_energy(qH, uH, k * (p0 + (p1 - p0) * te),
+                                 alpha0 + (alpha1 - alpha0) * te, params, model, work, qs, en)
+        kin_new = max(kin_prev, k_pair, k_H)
+        est_e = abs(e_pair - e_H) / 15.0
+        if not math.isfinite(est_e):
+            est_e = 1e300
+        bound_e = _ENERGY_SAFETY * tol_t * H * max(kin_new, escale * tol_t)
+        if est_e > 0.0:
+            fac = min(fac, max(0.2, 0.9 * (bound_e / est_e) ** 0.25))
+        reject_e = est_e > bound_e
+        if (est > bound or reject_e) and H > H_min:
             # ---- reject: retry from the same point with a smaller H
             n_rej += 1
             npairs = int(math.ceil(remaining / max(fac * H, H_min) - 1e-12))
@@ -829,6 +876,7 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
             have_pred = False
             continue
         # ---- accept the pair
+        kin_prev = kin_new
         for i in range(n):
             q0[i] = qp[i]
             u0[i] = up[i]
