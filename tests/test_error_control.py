@@ -236,7 +236,7 @@ def test_defaults_are_within_tol_of_the_converged_route(name):
 def test_energy_is_conserved_over_200_periods_deep_in_the_sleeve_at_the_defaults():
     """Undamped, constant load after a 3 T0 ramp (q 0.3, alpha 10 deg, p 0.9: the outside
     part down to L = 0.21), 200 T0 at the defaults: total energy spread <= 1e-4 of the peak
-    kinetic energy (measured 7.3e-5)."""
+    kinetic energy (measured 3.6e-5; 5.9e-3 without the energy criterion)."""
     r = sim.simulate(0.3, math.radians(10.0), 0.5, 0.0, p=sim.ramp(0.9, 3.0), t_end=203.0)
     assert r.status == 0
     hold = r.t >= 3.0
