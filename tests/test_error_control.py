@@ -9,6 +9,9 @@ import math
 import numpy as np
 import pytest
 
+from benchmarks.error_proportionality import ALPHA_MAX_03, SCENES
+from benchmarks.error_proportionality import position_gap as _gap
+from benchmarks.error_proportionality import rollout_positions as _rollout
 from dynamics import integrators as ig
 from dynamics import model as m
 from dynamics import simulation as sim
@@ -18,51 +21,6 @@ from tests.tolerances import (ERRCTL_CONVERGED_VS_IVP, ERRCTL_ENERGY_SPREAD,
                               ERRCTL_PROPORTIONALITY, ERRCTL_REFERENCE_SELF)
 
 A20 = math.radians(20.0)
-
-
-def _rollout(N, prm, p, alpha, dt, T, **settings):
-    """Positions (exit, tip) at every env step of a rollout from rest; controls: arrays."""
-    mod = m.make_model(N, **settings)
-    K = int(round(T / dt))
-    st = np.zeros(m.state_size(N))
-    work = m.make_work(mod)
-    ctrl = np.ascontiguousarray(np.column_stack([p[:K], p[1:K + 1], alpha[:K], alpha[1:K + 1]]))
-    S = np.zeros((K + 1, st.size))
-    info = np.zeros((K, 8))
-    status, k = ig.rollout_diagnostics(st, ctrl, prm, dt, mod, work, S, info)
-    pos = np.empty((k + 1, 3))
-    tip = np.empty(2)
-    for i in range(k + 1):
-        m.tip_position(S[i], mod, work, tip)
-        pos[i] = (S[i, 0], tip[0], tip[1])
-    return pos, int(status), info[:k]
-
-
-def _gap(a, b, event=False):
-    """Largest exit/tip distance over the common env steps (an event's last row is the state
-    where the event happened, at a time inside the step that depends on the substeps: left
-    out)."""
-    k = min(len(a), len(b)) - (1 if (len(a) != len(b) or event) else 0)
-    return max(np.abs(a[:k, 0] - b[:k, 0]).max(), np.hypot(*(a[:k, 1:] - b[:k, 1:]).T).max())
-
-
-# scene kinds (N = 4; dt = 0.05): (q, alpha, lhat, c, p(t), T)
-def _ramp(pf, tr, T, dt=0.05):
-    t = np.arange(int(round(T / dt)) + 1) * dt
-    return pf * np.minimum(t / tr, 1.0) if tr > 0 else np.full(t.size, pf)
-
-
-ALPHA_MAX_03 = math.radians(26.79)
-SCENES = {
-    "step_at_rest": (0.3, A20, 0.5, 0.0, _ramp(0.3, 0.0, 2.0), 2.0),
-    "step_heavy_damping_short_inside": (0.5, math.radians(10.0), 0.05, 0.5, _ramp(0.3, 0.0, 2.0),
-                                        2.0),
-    "ramp_to_0.98_insertion_then_ring": (0.3, A20, 0.5, 0.0,
-                                         _ramp(0.98 / math.cos(A20), 3.0, 4.0), 4.0),
-    "ramp_at_0.98_alpha_max_long_inside": (0.3, 0.98 * ALPHA_MAX_03, 2.0, 0.0,
-                                           _ramp(0.9, 3.0, 4.0), 4.0),
-    "ejecting": (0.5, math.radians(10.0), 0.05, 0.5, _ramp(0.5, 0.0, 4.0), 4.0),
-}
 
 
 @pytest.mark.slow
