@@ -93,15 +93,15 @@ def bench(ids=None, models=("quasistatic", "modal"), n_single=None, n_batch=None
             raw.reset(seed=0)
             a2 = np.zeros(2)
             a2[:act.size] = act
-            est0 = raw._est.copy()
-            args = (a2, raw._cfg, raw._est, raw._tab, raw._bounds)
+            est0 = raw._episode.copy()
+            args = (a2, raw._consts, raw._episode, raw._tab, raw._bounds)
             if dyn:
                 f = lambda n: loop_dyn(n, *args, *raw._margs, raw._work, raw._obs, raw._info,  # noqa
                                        est0)
             else:
                 f = lambda n: loop_qs(n, *args, raw._obs, raw._info, est0)  # noqa: E731
             f(2)
-            raw._est[:] = est0
+            raw._episode[:] = est0
             t0 = time.perf_counter()
             f(n1)
             t_kernel = (time.perf_counter() - t0) / n1
