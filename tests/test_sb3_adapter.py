@@ -23,10 +23,8 @@ STEPS = 450  # a short time limit, so that some episodes are truncated
 
 def _single(steps):
     """A single env whose ``info["outcome"]`` reads ``"truncated"`` at the time limit
-    ``steps`` (the env cannot see the ``TimeLimit`` wrapper: ``time_limit`` tells it)."""
-    env = gymnasium.make(ENV, model="quasistatic", max_episode_steps=steps)
-    env.unwrapped.time_limit = steps
-    return env
+    ``steps`` (the env finds the limit of the ``TimeLimit`` wrapper that ``make`` adds)."""
+    return gymnasium.make(ENV, model="quasistatic", max_episode_steps=steps)
 
 
 def _tilts(v, obs):

@@ -8,7 +8,8 @@ A sweep folder (``<out>/<name>``) holds:
 ``sweep.yaml``              the sweep's arguments (:class:`SweepSpec`)
 ``runs/<trial>/``           each trial's run folder (as ``rodsleeve train`` writes it)
 ``trials.csv``              one row per trial: grid point, seed, success rate, mean time to
-                            restabilize (Track: tracking error), training wall time
+                            restabilize (Track: tracking error), training wall time, the
+                            trial process's niceness (local Ray: the driver's, not Ray's 15)
 ``sweep.json``              the rows and, per grid point, the mean and the interquartile mean
                             of each metric with 95% stratified-bootstrap intervals
                             (:mod:`training.stats`)
@@ -101,6 +102,10 @@ def _point_name(point: dict) -> str:
     return ",".join(f"{k}={v}" for k, v in point.items())
 
 
+#: Ray's setting of its workers' niceness (read by the raylet from the environment).
+WORKER_NICENESS_VAR = "RAY_worker_niceness"
+
+
 def run_trial(config: dict) -> dict:
     """One trial: train with ``config["seed"]`` and the grid point's overrides, then evaluate
     the agent on fresh episodes. Returns the trial's row (a plain dict)."""
@@ -154,6 +159,7 @@ def run_trial(config: dict) -> dict:
         "timesteps": res.timesteps,
         "failures": json.dumps(st.failures),
         "run_dir": res.run_dir,
+        "niceness": os.nice(0),
     }
 
 
@@ -237,7 +243,17 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
         if spec.address:
             ray.init(address=spec.address, **kw)
         else:
-            ray.init(num_cpus=spec.num_cpus or os.cpu_count(), **kw)
+            # Ray starts its workers at niceness 15 (its `worker_niceness` default): on a
+            # machine shared with other work a trial then gets almost no CPU (measured: 229
+            # env steps/s against 8,000 at niceness 0). The local Ray runs them at the
+            # driver's priority unless the user set RAY_worker_niceness.
+            saved = os.environ.get(WORKER_NICENESS_VAR)
+            os.environ.setdefault(WORKER_NICENESS_VAR, "0")
+            try:
+                ray.init(num_cpus=spec.num_cpus or os.cpu_count(), **kw)
+            finally:
+                if saved is None:
+                    os.environ.pop(WORKER_NICENESS_VAR, None)
         started = True
     try:
         def trainable(config):
@@ -274,7 +290,7 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
 
 def _row_keys():
     return ("point", "point_id", "seed", "success_rate", "mean_time", "tracking_error",
-            "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir")
+            "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir", "niceness")
 
 
 def _aggregates(rows, reps):
