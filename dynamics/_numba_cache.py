@@ -48,8 +48,13 @@ __all__ = [
 
 #: The packages whose kernel files key the cache.
 KERNEL_PACKAGES = ("dynamics", "envs", "benchmarks")
-#: Files that key the cache although they decorate no kernel (relative to the project root).
-EXTRA_SOURCES: tuple = ()
+#: Files that key the cache although they need not decorate a kernel (relative to the project
+#: root): the facade ``dynamics/model.py`` decorates none but decides which kernel each name
+#: that ``dynamics/integrators.py`` and ``envs/_kernels.py`` import from it is; the model's
+#: layout module holds the index constants (``SET_*``, ``PARAM_*``, ``_NODE_ROWS``) that the
+#: kernels of other files freeze at compile time, listed here so that it keys the cache even
+#: if its one kernel (``_work_size``) moves.
+EXTRA_SOURCES: tuple = ("dynamics/model.py", "dynamics/model_layout.py")
 #: A numba decorator at the start of a line (``@numba.njit``, ``@nb.njit``, ``@njit``, ...).
 _DECORATOR = re.compile(
     r"^\s*@\s*(?:numba\.|nb\.)?(?:njit|jit|vectorize|guvectorize|cfunc|stencil)\b", re.M
@@ -72,8 +77,8 @@ def kernel_sources(root=None, packages=KERNEL_PACKAGES) -> list:
                 continue
             if _DECORATOR.search(text):
                 out.append(f)
-    out += [root / p for p in EXTRA_SOURCES if (root / p).is_file()]
-    return out
+    out += [root / p for p in EXTRA_SOURCES if (root / p).is_file() and root / p not in out]
+    return sorted(out)
 
 
 def source_key(root=None, packages=KERNEL_PACKAGES) -> str:

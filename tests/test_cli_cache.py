@@ -36,6 +36,11 @@ def test_editing_a_called_kernel_changes_the_cache_folder(tmp_path, monkeypatch)
     _copy_sources(tmp_path)
     files = [f.relative_to(tmp_path).as_posix() for f in nc.kernel_sources(tmp_path)]
     assert {"dynamics/elliptic.py", "dynamics/model.py", "envs/_kernels.py"} <= set(files)
+    # every module of the split Ritz model (dynamics/model.py re-exports them) keys it, once
+    model_files = sorted(p.relative_to(tmp_path).as_posix()
+                         for p in (tmp_path / "dynamics").glob("model_*.py"))
+    assert len(model_files) >= 5 and set(model_files) <= set(files)
+    assert len(files) == len(set(files))
     assert "dynamics/cli_oracle.py" not in files
     key0 = nc.source_key(tmp_path)
     assert nc.cache_dir(tmp_path) == tmp_path / "cache" / "numba" / key0
@@ -49,6 +54,22 @@ def test_editing_a_called_kernel_changes_the_cache_folder(tmp_path, monkeypatch)
     assert nc.source_key(tmp_path) == key0
     cli = tmp_path / "dynamics" / "cli_oracle.py"
     cli.write_text(cli.read_text() + "\n# an edit\n")
+    assert nc.source_key(tmp_path) == key0
+
+
+def test_the_model_facade_and_layout_key_the_cache(tmp_path):
+    """dynamics/model.py decorates no kernel but binds the names the integrator's kernels
+    call; the layout module holds the constants they freeze. Editing either changes the key."""
+    _copy_sources(tmp_path)
+    facade = tmp_path / "dynamics" / "model.py"
+    assert "@numba" not in facade.read_text()
+    key0 = nc.source_key(tmp_path)
+    for name in ("model.py", "model_layout.py"):
+        f = tmp_path / "dynamics" / name
+        text = f.read_text()
+        f.write_text(text + "\n# an edit\n")
+        assert nc.source_key(tmp_path) != key0, name
+        f.write_text(text)
     assert nc.source_key(tmp_path) == key0
 
 

@@ -1,0 +1,149 @@
+"""Derived outputs of a packed state of the Ritz model (numba kernels): energies, tip
+position and rotation, the exit moment and the configurational force, the outside shape.
+Re-exported by :mod:`dynamics.model`."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .model_residual import _cum2, _shape_preamble
+from .model_tables import mode_values
+
+
+@numba.njit(cache=True)
+def energies(state, P, alpha, params, model, work, out):
+    """Energies [B/lbar] of a packed state: ``out = [kinetic, bending, spring, load]``.
+
+    ``load = P_hat (x_tip cos alpha - y_tip sin alpha)`` is the dead load's potential, so
+    ``kinetic + bending + spring + load`` is conserved at constant load without damping.
+    ``out`` (4,).
+    """
+    lhat = params[1]
+    k = params[0]
+    xi = model.xi
+    wq = model.weights
+    S = model.integ
+    phi = model.phi
+    N, G = phi.shape
+    n = N + 1
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
+    om = nw[3]
+    Rx = nw[5]
+    Ry = nw[6]
+    Vx = nw[7]
+    Vy = nw[8]
+    hx = nw[9]
+    hy = nw[10]
+    l = state[0]
+    ld = state[n]
+    for g in range(G):
+        o = 0.0
+        for j in range(N):
+            o += state[n + 1 + j] * phi[j, g]
+        om[g] = o
+        hx[g] = -sth[g] * o
+        hy[g] = cth[g] * o
+    _cum2(S, cth, sth, Rx, Ry)
+    _cum2(S, hx, hy, Vx, Vy)
+    v2 = 0.0
+    xt = 0.0
+    yt = 0.0
+    for g in range(G):
+        one = 1.0 - xi[g]
+        vx = -ld * (Rx[g] + one * cth[g]) + L * Vx[g]
+        vy = -ld * (Ry[g] + one * sth[g]) + L * Vy[g]
+        v2 += wq[g] * (vx * vx + vy * vy)
+        xt += wq[g] * cth[g]
+        yt += wq[g] * sth[g]
+    a2 = 0.0
+    for j in range(N):
+        a2 += state[1 + j] * state[1 + j]
+    out[0] = 0.5 * (l + lhat) * ld * ld + 0.5 * L * v2
+    out[1] = 0.5 * a2 / L
+    out[2] = 0.5 * k * l * l
+    out[3] = P * L * (xt * math.cos(alpha) - yt * math.sin(alpha))
+
+
+@numba.njit(cache=True)
+def tip_position(state, model, work, out):
+    """Tip position in the sleeve frame: ``out = [x_tip, y_tip]`` [lbar] (``u1 = x_tip - 1``,
+    ``u2 = y_tip``). ``out`` (2,)."""
+    wq = model.weights
+    phi = model.phi
+    N, G = phi.shape
+    nw, th, cth, sth, L = _shape_preamble(state, model, work)
+    xt = 0.0
+    yt = 0.0
+    for g in range(G):
+        xt += wq[g] * cth[g]
+        yt += wq[g] * sth[g]
+    out[0] = L * xt
+    out[1] = L * yt
+
+
+@numba.njit(cache=True)
+def tip_rotation(state, model):
+    """``theta(lbar) = sum_j a_j phi_j(1)`` [rad]."""
+    N = model.phi.shape[0]
+    t = 0.0
+    for j in range(N):
+        t += state[1 + j] * model.phi_tip[j]
+    return t
+
+
+@numba.njit(cache=True)
+def exit_moment(state, model):
+    """Bending moment just outside the exit ``M(l_in+) = B theta'(l_in+)`` [B/lbar]."""
+    N = model.phi.shape[0]
+    t = 0.0
+    for j in range(N):
+        t += state[1 + j] * model.dphi_exit[j]
+    return t / (1.0 - state[0])
+
+
+@numba.njit(cache=True)
+def configurational_force(state, model):
+    """``F_c = M(l_in+)^2 / (2B)`` [B/lbar^2] (paper Eq. config); divide by ``k_hat`` for
+    units of ``k lbar``."""
+    m = exit_moment(state, model)
+    return 0.5 * m * m
+
+
+@numba.njit(cache=True)
+def outside_shape(state, model, s_grid, theta_out, x_out, y_out):
+    """Rotation and position of the outside part at ``xi`` points (M,) in [0, 1]
+    (``s = l_in + xi (1 - l_in)``): ``theta`` [rad], ``x, y`` [lbar], each (M,).
+
+    Positions use ``G``-point Gauss quadrature on each ``[0, xi_i]``.
+    """
+    phi = model.phi
+    N, G = phi.shape
+    L = 1.0 - state[0]
+    xq = model.xi
+    wq = model.weights
+    M = s_grid.shape[0]
+    vals = np.empty((N, 1))
+    pt = np.empty(1)
+    for i in range(M):
+        xi_i = s_grid[i]
+        pt[0] = xi_i
+        mode_values(pt, N, vals)
+        t = 0.0
+        for j in range(N):
+            t += state[1 + j] * vals[j, 0]
+        theta_out[i] = t
+        xs = 0.0
+        ys = 0.0
+        for g in range(G):
+            pt[0] = xi_i * xq[g]
+            mode_values(pt, N, vals)
+            tg = 0.0
+            for j in range(N):
+                tg += state[1 + j] * vals[j, 0]
+            xs += wq[g] * math.cos(tg)
+            ys += wq[g] * math.sin(tg)
+        x_out[i] = L * xi_i * xs
+        y_out[i] = L * xi_i * ys
