@@ -16,25 +16,6 @@ from tolerances import SWEEP_CI_NORMAL_REL
 
 from training.stats import aggregate, iqm, performance_profile, stratified_bootstrap_ci
 
-_CONFIG = """\
-RodSleeve/Restabilize-v0:
-  n_timesteps: 2048
-  n_envs: 8
-  policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: true}
-  policy_kwargs: "dict(net_arch=[32, 32], activation_fn=nn.Tanh)"
-  n_steps: 128
-  batch_size: 256
-  n_epochs: 2
-  env_kwargs:
-    alpha_range: [0.33161255787892263, 0.3665191429188092]
-    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
-  env_wrapper:
-    - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
-rodsleeve:
-  default: {eval_freq: 100000, eval_episodes: 2, checkpoint_freq: 100000}
-"""
-
 
 # ------------------------------------------------------------------ estimators
 def test_iqm_of_a_known_sample():
@@ -101,9 +82,7 @@ def test_nan_scores_are_dropped_and_counted():
 
 
 # ------------------------------------------------------------------ the command
-def _sweep(tmp_path, backend, name):
-    cfg = tmp_path / "tiny.yaml"
-    cfg.write_text(_CONFIG)
+def _sweep(tmp_path, cfg, backend, name):
     env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
     r = subprocess.run(
         [sys.executable, "-m", "training.cli_experiments", "sweep", "--config", str(cfg),
@@ -116,9 +95,10 @@ def _sweep(tmp_path, backend, name):
 
 
 @pytest.mark.slow
-def test_two_trial_sweep_on_local_ray_gathers_results_in_the_folder(tmp_path):
+def test_two_trial_sweep_on_local_ray_gathers_results_in_the_folder(tmp_path, tiny_ppo_config):
     pytest.importorskip("ray")
-    res = _sweep(tmp_path, "ray", "on_ray")
+    cfg = tiny_ppo_config()
+    res = _sweep(tmp_path, cfg, "ray", "on_ray")
     d = tmp_path / "on_ray"
     for f in ("sweep.yaml", "trials.csv", "sweep.json", "performance_profile.png"):
         assert (d / f).is_file(), f
@@ -134,7 +114,7 @@ def test_two_trial_sweep_on_local_ray_gathers_results_in_the_folder(tmp_path):
     assert agg["success_rate"]["mean"] == pytest.approx(np.mean(sr))
     assert agg["n_trials"] == 2
     # the same trials without Ray give the same per-seed results (training is reproducible)
-    ser = _sweep(tmp_path, "serial", "serial")
+    ser = _sweep(tmp_path, cfg, "serial", "serial")
     for a, b in zip(res["rows"], ser["rows"]):
         for k in ("seed", "success_rate", "mean_time", "timesteps"):
             assert a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]), k
@@ -163,15 +143,42 @@ def test_experiment_registration_is_lightweight():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_grid_sweep_serially_trains_every_point_on_every_seed(tmp_path):
+def test_train_and_sweep_share_their_run_options():
+    """The options both commands declare through training.args.add_run_arguments parse to
+    the same values; the env ids they offer are the registered ones."""
+    import argparse
+
+    import envs
+    from training.args import CLI_ENV_IDS
+    from training.cli_experiments import add_experiment_parsers
+    from training.cli_training import add_training_parsers
+
+    assert CLI_ENV_IDS == envs.ENV_IDS
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command")
+    add_training_parsers(sub)
+    add_experiment_parsers(sub)
+    shared = ["--env", "RodSleeve/Tilt-v0", "--algo", "sac", "--timesteps", "64", "--n-envs",
+              "2", "--config", "c.yaml", "--model", "auto", "--eval-freq", "0"]
+    want = dict(env="RodSleeve/Tilt-v0", algo="sac", timesteps=64, n_envs=2, config="c.yaml",
+                model="auto", eval_freq=0)
+    for command in ("train", "sweep"):
+        got = vars(parser.parse_args([command, *shared]))
+        assert {k: got[k] for k in want} == want, command
+        defaults = vars(parser.parse_args([command]))
+        assert defaults["env"] == CLI_ENV_IDS[0] and defaults["algo"] == "ppo"
+        assert all(defaults[k] is None for k in ("timesteps", "n_envs", "config", "model",
+                                                 "eval_freq")), command
+
+
+def test_grid_sweep_serially_trains_every_point_on_every_seed(tmp_path, tiny_ppo_config):
     """2 grid points x 1 seed without Ray: the points' rows and aggregates are kept apart,
     and a grid value reaches the trial's resolved config."""
     import yaml
 
     from training.sweep import SweepSpec, run_sweep
 
-    cfg = tmp_path / "tiny.yaml"
-    cfg.write_text(_CONFIG.replace("n_timesteps: 2048", "n_timesteps: 1024"))
+    cfg = tiny_ppo_config(n_timesteps=1024)
     res = run_sweep(SweepSpec(config=str(cfg), seeds=(3,), grid={"n_epochs": [1, 2]},
                               eval_episodes=2, out=str(tmp_path), name="grid", backend="serial",
                               reps=200))

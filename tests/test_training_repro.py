@@ -13,34 +13,8 @@ import pytest
 
 RESTAB = "RodSleeve/Restabilize-v0"
 
-# the shipped PPO entry (zoo layout) with a small budget: 4 updates of 8 rods x 128 steps
-_CONFIG = """\
-RodSleeve/Restabilize-v0:
-  n_timesteps: 4096
-  n_envs: 8
-  policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: true}
-  policy_kwargs: "dict(net_arch=[32, 32], activation_fn=nn.Tanh)"
-  n_steps: 128
-  batch_size: 256
-  n_epochs: 2
-  learning_rate: lin_3e-4
-  ent_coef: 0.005
-  env_kwargs:
-    alpha_range: [0.33161255787892263, 0.3665191429188092]
-    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
-  env_wrapper:
-    - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
-    - training.wrappers.ActionDelay: {delay: [0, 1]}
-    - training.wrappers.ObservationNoise: {std: 0.01}
-rodsleeve:
-  default: {eval_freq: 2048, eval_episodes: 2, checkpoint_freq: 100000}
-"""
 
-
-def _train_cli(tmp_path, name, seed):
-    cfg = tmp_path / "repro.yaml"
-    cfg.write_text(_CONFIG)
+def _train_cli(tmp_path, cfg, name, seed):
     env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
     r = subprocess.run(
         [sys.executable, "-m", "rodsleeve_cli", "train", "--env", RESTAB, "--config", str(cfg),
@@ -71,11 +45,13 @@ def _weights(run_dir):
 
 
 @pytest.mark.slow
-def test_same_seed_same_policy_bit_for_bit(tmp_path):
+def test_same_seed_same_policy_bit_for_bit(tmp_path, tiny_ppo_config):
     pytest.importorskip("torch")
-    a = _weights(_train_cli(tmp_path, "a", 7))
-    b = _weights(_train_cli(tmp_path, "b", 7))
-    c = _weights(_train_cli(tmp_path, "c", 8))
+    # the shipped robust PPO entry with a small budget: 4 updates of 8 rods x 128 steps
+    cfg = tiny_ppo_config("repro.yaml", n_timesteps=4096, eval_freq=2048, robust=True)
+    a = _weights(_train_cli(tmp_path, cfg, "a", 7))
+    b = _weights(_train_cli(tmp_path, cfg, "b", 7))
+    c = _weights(_train_cli(tmp_path, cfg, "c", 8))
     assert a.keys() == b.keys() and len(a) > 6
     for k in a:
         assert np.array_equal(a[k], b[k]), f"{k} differs between two runs with seed 7"

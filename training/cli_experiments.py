@@ -12,11 +12,10 @@ import sys
 
 from dynamics.jsonio import dumps
 
+from .args import CLI_ENV_IDS, add_run_arguments
 from .cli_training import _guard
 
 __all__ = ["add_experiment_parsers", "run_optimize", "run_sweep"]
-
-_IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
 
 
 def _seeds(text: str) -> tuple:
@@ -65,8 +64,7 @@ def add_experiment_parsers(subparsers) -> None:
         "and time, the mean and the interquartile mean with 95% stratified-bootstrap "
         "confidence intervals, and a performance-profile plot into the sweep folder.",
     )
-    p.add_argument("--env", default=_IDS[0], help=f"env id (one of {', '.join(_IDS)})")
-    p.add_argument("--algo", default="ppo", help="ppo, sac or td3")
+    add_run_arguments(p, scope=" per trial")
     p.add_argument("--seeds", default="0-4", help="training seeds: a range 0-4, a list 0,3,7, or both")
     p.add_argument(
         "--grid",
@@ -74,13 +72,6 @@ def add_experiment_parsers(subparsers) -> None:
         metavar="KEY=V1,V2",
         help="a hyperparameter grid axis (a config key; repeatable): every combination is "
         "trained on every seed",
-    )
-    p.add_argument("--timesteps", type=int, default=None, help="steps per trial (config's)")
-    p.add_argument("--n-envs", type=int, default=None, help="parallel envs per trial (config's)")
-    p.add_argument("--config", default=None, help="a YAML config file (rl-zoo3 layout)")
-    p.add_argument(
-        "--model", default=None, choices=("quasistatic", "modal", "reference", "auto"),
-        help="fidelity of the training envs (config's)",
     )
     p.add_argument(
         "--eval-episodes", type=int, default=100, help="fresh episodes per trial (default 100)"
@@ -105,9 +96,6 @@ def add_experiment_parsers(subparsers) -> None:
     )
     p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray")
     p.add_argument("--cpus-per-trial", type=float, default=1.0, help="CPUs Ray reserves per trial")
-    p.add_argument(
-        "--eval-freq", type=int, default=None, help="validation every N steps in each trial"
-    )
     p.add_argument("--reps", type=int, default=2000, help="bootstrap replications")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_guard(run_sweep))
@@ -121,7 +109,7 @@ def add_experiment_parsers(subparsers) -> None:
         "re-checked on model='reference'. Its mean time to restabilize is the 'optimum' "
         "column of the Restabilize tables.",
     )
-    p.add_argument("--env", default=_IDS[0], help="env id (Restabilize only)")
+    p.add_argument("--env", default=CLI_ENV_IDS[0], help="env id (Restabilize only)")
     p.add_argument(
         "--knots", type=int, default=12, help="knots of the piecewise-linear schedule"
     )

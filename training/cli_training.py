@@ -15,9 +15,9 @@ import sys
 
 from dynamics.jsonio import dumps
 
-__all__ = ["add_training_parsers", "run_compare", "run_evaluate", "run_train"]
+from .args import add_run_arguments
 
-_IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+__all__ = ["add_training_parsers", "run_compare", "run_evaluate", "run_train"]
 
 #: Bounds of the integer options (inclusive), checked before anything is computed.
 BOUNDS = {
@@ -78,40 +78,15 @@ def add_training_parsers(subparsers) -> None:
         "the VecNormalize statistics, checkpoints, the best model, TensorBoard logs and the "
         "exported numpy policy.",
     )
-    p.add_argument("--env", default=_IDS[0], help=f"env id (one of {', '.join(_IDS)})")
-    p.add_argument("--algo", default="ppo", help="ppo, sac or td3")
-    p.add_argument(
-        "--timesteps",
-        type=int,
-        default=None,
-        help="environment steps (default: the config's n_timesteps)",
-    )
+    add_run_arguments(p, n_envs_max=BOUNDS["n_envs"][1])
     p.add_argument("--seed", type=int, default=0,
                    help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}]")
-    p.add_argument(
-        "--n-envs", type=int, default=None,
-        help=f"rods stepped together, at most {BOUNDS['n_envs'][1]} (default: the config's)"
-    )
     p.add_argument("--out", default="runs", metavar="DIR",
                    help="folder of the run folders (created if missing)")
-    p.add_argument(
-        "--config",
-        default=None,
-        help="a YAML file to use instead of the shipped config of the algorithm",
-    )
-    p.add_argument(
-        "--model",
-        default=None,
-        choices=("quasistatic", "modal", "reference", "auto"),
-        help="env fidelity (default: the config's, else modal)",
-    )
     p.add_argument(
         "--run-name",
         default=None,
         help="run folder template (fields: {env}, {algo}, {seed}, {timesteps}, {n_envs}, {time})",
-    )
-    p.add_argument(
-        "--eval-freq", type=int, default=None, help="validation every N steps (0: only at the end)"
     )
     p.add_argument("--eval-episodes", type=int, default=None,
                    help="episodes of each validation (default: the config's)")
