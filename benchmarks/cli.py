@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import argparse
 
-from benchmarks.common import QUICK_LIMIT_S, SECTIONS, json_default, rss_mb
+from benchmarks.common import (QUICK_BUSY_INTERVAL_S, QUICK_LIMIT_S, SECTIONS, json_default,
+                               rss_mb)
 from benchmarks.report import print_all, write_outputs
 from benchmarks.targets import model_error_rows, targets_table
 
@@ -135,6 +136,13 @@ def _section_oracle(quick, say):
     return out
 
 
+#: ``solve_ivp`` methods of the quick model section: DOP853 alone, the fastest of the three at
+#: the issue's error bound in the full run of docs/benchmarks.md (0.48 s; LSODA 0.57 s, RK45
+#: 1.27 s) and in the quick runs that timed it with RK45 (1.2 s against 2.9 s); the full run
+#: keeps all three.
+QUICK_IVP_METHODS = ("DOP853",)
+
+
 def _section_model(quick, say, speed_error=None):
     import time
 
@@ -174,7 +182,7 @@ def _section_model(quick, say, speed_error=None):
         ref,
         bm.TIP_ERROR_BOUND,
         budget_s=10.0 if quick else 120.0,
-        methods=("RK45", "DOP853") if quick else ("RK45", "DOP853", "LSODA"),
+        methods=QUICK_IVP_METHODS if quick else ("RK45", "DOP853", "LSODA"),
     )
     env_wall = default["us_per_step"] * 400 * 1e-6
     best = out["solve_ivp"]["best"]
@@ -298,7 +306,7 @@ def _section_threading(quick, say):
             env.update(v["env"])
             say(f"[threading] {v['label']} (round {rnd + 1}/{rounds})")
             load = os.getloadavg()[0]
-            busy = _busy_cores()
+            busy = _busy_cores(QUICK_BUSY_INTERVAL_S if quick else 0.5)
             res = subprocess.run(
                 [sys.executable, "-c", _THREAD_PROBE, str(reps)],
                 env=env,

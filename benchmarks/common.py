@@ -6,6 +6,9 @@ from __future__ import annotations
 SECTIONS = ("oracle", "model", "speed_error", "peers", "envs", "threading")
 #: The issue 6 limit on ``--quick`` [s].
 QUICK_LIMIT_S = 120.0
+#: Seconds over which ``--quick`` samples the cores that other processes keep busy before a
+#: measurement (``/proc/stat``); full runs take 0.5 s.
+QUICK_BUSY_INTERVAL_S = 0.2
 
 
 def fmt_rate(x) -> str:

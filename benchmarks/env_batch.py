@@ -27,13 +27,15 @@ import time
 
 import numpy as np
 
+from benchmarks.common import QUICK_BUSY_INTERVAL_S
+
 __all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "matmul_peak", "cartpole_rate",
            "flops_per_rod_step", "vector_rates", "python_overhead_us", "bench", "main"]
 
 ENV = "RodSleeve/Restabilize-v0"
 MODELS = ("quasistatic", "modal", "auto")
 BATCHES = (1, 4, 16, 64, 256, 1024, 4096)
-QUICK_BATCHES = (1, 16, 256, 1024, 4096)
+QUICK_BATCHES = (1, 256, 1024, 4096)
 
 
 def matmul_peak(n: int = 1024, reps: int = 5) -> dict:
@@ -139,10 +141,10 @@ def python_overhead_us(model: str, B: int, rounds: int = 5, n: int = 300) -> flo
     return best * 1e6
 
 
-def _busy_cores():
+def _busy_cores(interval=0.5):
     from benchmarks.cli import _busy_cores as busy
 
-    return busy()
+    return busy(interval)
 
 
 def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
@@ -150,9 +152,10 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
     import numba
 
     batches = batches or (QUICK_BATCHES if quick else BATCHES)
-    target = 0.15 if quick else 0.4
+    target = 0.1 if quick else 0.4
+    interval = QUICK_BUSY_INTERVAL_S if quick else 0.5
     out = dict(env=ENV, threads=numba.get_num_threads(), load_average_start=os.getloadavg()[0],
-               busy_cores_start=_busy_cores())
+               busy_cores_start=_busy_cores(interval))
     out["peak"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
     out["cartpole_steps_per_s"] = cartpole_rate(30_000 if quick else 100_000)
     rows = []
@@ -172,7 +175,7 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
     out["rows"] = rows
     out["peak_again"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
     out["load_average_end"] = os.getloadavg()[0]
-    out["busy_cores_end"] = _busy_cores()
+    out["busy_cores_end"] = _busy_cores(interval)
     return out
 
 

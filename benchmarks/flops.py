@@ -3,7 +3,8 @@ loops (issue 14), with the iteration counts measured on the run.
 
 The count (``+ - * /`` one flop each, a ``sin``/``cos`` counted as :data:`TRANSCENDENTAL`
 flops; ``N`` mode coefficients, ``G`` Gauss nodes, ``n = N + 1`` coordinates, read off the
-loops of ``dynamics/model.py`` and ``dynamics/integrators.py``):
+loops of ``dynamics/model_residual.py``, ``dynamics/model_matrices.py`` and
+``dynamics/integrators.py``):
 
 - ``residual`` (one stage): node angles ``G (6N + 3)`` and ``2G`` transcendentals, the four
   cumulative integrals ``8 G^2``, two ``4 G^2`` more, node work ``~77 G``, the modal

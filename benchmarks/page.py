@@ -20,16 +20,18 @@ THREADING_NOTE = (
 
 #: Timings of ``rodsleeve bench --quick`` measured by hand (they cannot be measured by the run
 #: that writes the document; wall time of the whole command, 2 cores shared with other users'
-#: jobs): warm numba cache (PyElastica installed and not), and the CI case: cold cache
-#: (``NUMBA_CACHE_DIR`` pointed at an empty folder) without PyElastica. Update when re-measured.
+#: jobs): warm numba cache, PyElastica installed, the quick plan of this version and, in runs
+#: interleaved with those, the plan before it (``before_s``); and the CI case: cold cache
+#: (``NUMBA_CACHE_DIR`` pointed at an empty folder) without PyElastica, measured on
+#: ``cold_date`` with the plan of then. Update when re-measured.
 QUICK_TIMINGS = {
-    "warm_s": (49.1, 95.5),
-    "warm_load": "1.7-2.3",
-    "warm_no_pyelastica_s": (51.8, 89.3),
+    "warm_s": (66.5, 89.2),
+    "warm_load": "4.0-5.9",
+    "before_s": (87.2, 120.9),
+    "date": "2026-12-17",
     "cold_no_pyelastica_s": 115.7,
     "cold_load": "2.6 -> 1.9",
-    "cold_earlier_s": 180.2,
-    "date": "2026-12-14",
+    "cold_date": "2026-12-14",
 }
 
 
@@ -215,14 +217,16 @@ def markdown(res: dict, figs: dict) -> str:
     if qt.get("warm_s"):
         w(
             f"`rodsleeve bench --quick` (measured by hand, {qt['date']}, wall time of the whole "
-            "command on the 2 shared cores): "
-            f"{qt['warm_s'][0]:.0f}-{qt['warm_s'][1]:.0f} s with a warm numba cache (load average "
-            f"{qt['warm_load']}; without PyElastica {qt['warm_no_pyelastica_s'][0]:.0f}-"
-            f"{qt['warm_no_pyelastica_s'][1]:.0f} s). The CI case, a cold numba cache and no "
-            f"PyElastica: {qt['cold_no_pyelastica_s']:.0f} s (load average {qt['cold_load']}); "
-            f"an earlier cold run under more load took {qt['cold_earlier_s']:.0f} s (with 10 s "
-            "more work: the quick reference's budget was 15 s then, 5 s now). Compiling the "
-            "project's numba kernels takes about 60-90 s of a cold run, so on a cold and busy "
+            "command on the 2 shared cores, warm numba cache, PyElastica installed): "
+            f"{qt['warm_s'][0]:.0f}-{qt['warm_s'][1]:.0f} s under a load average of "
+            f"{qt['warm_load']}; the quick plan before took {qt['before_s'][0]:.0f}-"
+            f"{qt['before_s'][1]:.0f} s in runs interleaved with these (the quick plan now: "
+            "batch sizes 1, 256, 1024, 4096 in the vector-env table, 0.1 s per rate; the model "
+            "section's solve_ivp with DOP853 alone, the fastest method at the error bound; the "
+            "speed-error reference solve_ivp cut at 2 s, a lower bound either way). The CI case, "
+            f"a cold numba cache and no PyElastica: {qt['cold_no_pyelastica_s']:.0f} s "
+            f"({qt['cold_date']}, load average {qt['cold_load']}, the plan of then). Compiling "
+            "the project's numba kernels takes about 60-90 s of a cold run, so on a cold and busy "
             "machine the two minutes can be exceeded (the speed-error and peer runs compile their "
             "kernels before they are timed; a cold run's timings are still noisier)."
         )

@@ -306,7 +306,8 @@ def sweep_plan(quick: bool = False) -> dict:
                 "configs": [(4, s, 0.05, REFERENCE_NEWTON_TOL) for s in (0.05, 0.025, 0.0125)]
                 + [(4, NO_SUBSTEPS, dt, REFERENCE_NEWTON_TOL) for dt in (0.1, 0.05, 0.025)],
             },
-            "ivp_reference": {"scenes": ("ejecting",), "budget_s": 5.0},
+            # a lower bound either way: the full run's 30 s budget is exceeded on every scene
+            "ivp_reference": {"scenes": ("ejecting",), "budget_s": 2.0},
             "reference_check": {"scenes": ()},
         }
     return {
