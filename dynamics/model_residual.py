@@ -27,22 +27,6 @@ def _cum2(S, fx, fy, ox, oy):
 
 
 @numba.njit(cache=True)
-def _cum2_t(S, fx, fy, ox, oy):
-    """``ox = S.T @ fx``, ``oy = S.T @ fy``. Shapes (G,)."""
-    G = fx.shape[0]
-    for j in range(G):
-        ox[j] = 0.0
-        oy[j] = 0.0
-    for i in range(G):
-        gx = fx[i]
-        gy = fy[i]
-        for j in range(G):
-            s = S[i, j]
-            ox[j] += s * gx
-            oy[j] += s * gy
-
-
-@numba.njit(cache=True)
 def _node_rows(work, G):
     """The per-node scratch rows, shape (_NODE_ROWS, G), a view of ``work``."""
     return work[8:8 + _NODE_ROWS * G].reshape((_NODE_ROWS, G))

@@ -109,6 +109,8 @@ def test_two_trial_sweep_on_local_ray_gathers_results_in_the_folder(tmp_path, ti
         assert pathlib.Path(r["run_dir"]).parent.resolve() == (d / "runs").resolve()
         assert (pathlib.Path(r["run_dir"]) / "policy.npz").is_file()
         assert 0.0 <= float(r["success_rate"]) <= 1.0
+        # the local Ray runs trials at the driver's priority, not at Ray's worker niceness 15
+        assert int(r["niceness"]) == os.nice(0)
     agg = res["aggregates"]["default"]
     sr = [float(r["success_rate"]) for r in rows]
     assert agg["success_rate"]["mean"] == pytest.approx(np.mean(sr))

@@ -15,9 +15,10 @@ import argparse
 
 from dynamics.jsonio import dumps
 
+from .args import CLI_ENV_IDS
+
 __all__ = ["FRAMES_MAX", "FRAMES_MIN", "add_demo_parser", "best_policy", "run_demo"]
 
-_IDS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
 #: Bounds of ``--frames`` (the GIF's frames; fewer when the episode has fewer steps).
 FRAMES_MIN, FRAMES_MAX = 40, 400
 #: Bounds of ``--seed`` (numpy's seed range).
@@ -33,7 +34,7 @@ def add_demo_parser(subparsers) -> None:
         "rod (frames spread over the whole episode) and a PNG of the trajectory against the "
         "oracle's quasi-static path with the controls over time, and print a summary. "
         "Angles in degrees on the command line.")
-    p.add_argument("--env", default=_IDS[0], choices=_IDS, help="environment id")
+    p.add_argument("--env", default=CLI_ENV_IDS[0], choices=CLI_ENV_IDS, help="environment id")
     p.add_argument("--model", default="modal",
                    choices=("quasistatic", "modal", "reference", "auto"),
                    help="fidelity of the rod model")
