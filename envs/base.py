@@ -606,9 +606,16 @@ def check_action(action, shape):
     """``action`` as a float64 array of exactly ``shape``, numeric and finite, or a
     ``ValueError`` naming ``action`` (no reshaping, no truncation, no string parsing)."""
     if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
-        total = float(action.sum())  # finite iff every entry is (else checked exactly)
-        if total - total == 0.0 or np.isfinite(action).all():
-            return action
+        if action.size <= 4:  # a Python loop is 10x cheaper than a numpy reduction here
+            for value in action.ravel().tolist():
+                if not math.isfinite(value):
+                    break
+            else:
+                return action
+        else:
+            total = float(action.sum())  # finite iff every entry is (else checked exactly)
+            if total - total == 0.0 or np.isfinite(action).all():
+                return action
         raise ValueError(f"action = {action.tolist()} is not finite; allowed: finite values "
                          "in [-1, 1] (values outside are clipped)")
     if isinstance(action, (str, bytes, dict)):
