@@ -180,6 +180,8 @@ def test_fuzz_random_configurations_never_raise(task):
     for i in range(FUZZ_CONFIGS):
         model = ("quasistatic", "modal", "auto", "reference")[i % 4]
         kw = _fuzz_kwargs(rng, task)
+        if model in ("modal", "auto"):  # fixed substeps: a bounded cost per step whatever the
+            kw["time_tol"] = 0.0        # unseeded random actions (the control: test_error_control)
         vec = gymnasium.make_vec(env_id, num_envs=32, vectorization_mode="vector_entry_point",
                                  model=model, max_episode_steps=40, **kw)
         vec.reset(seed=i)
