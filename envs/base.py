@@ -25,7 +25,8 @@ from dynamics.validation import check_choice, check_int
 
 from . import _kernels as kernels
 from .arguments import COMMON, MODELS, Argument, check_number, check_pair
-from .fidelity import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE  # base -> fidelity, never back
+from .fidelity import (REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE,  # base -> fidelity, never back
+                       REFERENCE_TIME_TOL)
 from .tasks import TASKS
 
 __all__ = ["EnvConfig", "RodSleeveEnv", "MODELS", "DEFAULT_REWARD_WEIGHTS", "OBS_NAMES",
@@ -294,8 +295,11 @@ class EnvConfig:
         self.reward_weights = w
         # ---- model
         self.model_kind, self.model_modes, self.substep_scale = self._resolve_model()
-        #: the error control of the Ritz model (0: fixed substeps; model="reference" is fixed)
-        self.model_time_tol = (self.time_tol if self.model_kind in ("modal", "auto") else 0.0)
+        #: the error control of the Ritz model [lbar/T0] (0: fixed substeps); the reference is
+        #: the converged route, N = 12 at REFERENCE_TIME_TOL whatever ``time_tol`` says
+        self.model_time_tol = (self.time_tol if self.model_kind in ("modal", "auto")
+                               else REFERENCE_TIME_TOL if self.model_kind == "reference"
+                               else 0.0)
         self.dynamic = self.model_kind != "quasistatic"
         self.adaptive = self.model_kind == "auto"
         if self.dynamic:

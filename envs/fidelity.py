@@ -24,7 +24,9 @@ quasistatic model (0.24: its error is the whole dynamic response).
 Since issue 11 the env steps the chosen N with the error-controlled substeps at the env
 keyword ``time_tol`` (default 1e-3 lbar/T0; ``dynamics.integrators``), so a row's
 ``substep_scale`` sets only the first trial substep of each control step; with ``time_tol=0``
-the row's fixed substeps are used as measured. ``model="reference"`` keeps fixed substeps.
+the row's fixed substeps are used as measured. ``model="reference"`` is N = 12 at
+``time_tol = 1e-4`` (:data:`REFERENCE_TIME_TOL`); the rows of the table were measured
+against the earlier reference (N = 16, fixed substeps at 0.05).
 
 Note on the reference of the table: N = 16 with ``substep_scale = 0.05``; the modal rows at
 the same ``substep_scale`` share its time-stepping error, which the sequence 0.25 -> 0.1 ->
@@ -42,6 +44,7 @@ __all__ = [
     "BUILTIN_TABLE",
     "REFERENCE_MODES",
     "REFERENCE_SUBSTEP_SCALE",
+    "REFERENCE_TIME_TOL",
     "TABLE_PATH",
     "ModelChoice",
     "choose_model",
@@ -51,9 +54,17 @@ __all__ = [
 
 TABLE_PATH = pathlib.Path(__file__).parent / "data" / "model_errors.json"
 
-#: Settings of ``model="reference"``: the converged end of the modal family.
-REFERENCE_MODES = 16
-REFERENCE_SUBSTEP_SCALE = 0.05
+#: Settings of ``model="reference"``: the converged end of the modal family, N = 12 modes
+#: stepped by the error control at ``REFERENCE_TIME_TOL`` [lbar/T0] (first trial substep from
+#: the default ``substep_scale``). Until 2026-12-17 it was N = 16 on fixed substeps
+#: ``h <= 0.05 L^2``: on a bang-bang load schedule (full rate 4 steps in every 34) that one is
+#: off by 1.5e-2 lbar in the tip deflection and restabilizes at 63.95 T0, where N = 8, 10, 12
+#: at time_tol <= 1e-4 agree on 67.35 T0 (its fixed substeps resolve only the first mode; the
+#: unresolved stiff modes of N = 16 ring with the wrong phase). This one: 7e-4 lbar against
+#: N = 12 at time_tol 1e-6 over that 67 T0 episode (docs/dynamics.md section 8).
+REFERENCE_MODES = 12
+REFERENCE_TIME_TOL = 1e-4
+REFERENCE_SUBSTEP_SCALE = 0.3
 
 
 def _row(model, n_modes, substep_scale, dt, ramp_time, error, cost_us):

@@ -15,13 +15,15 @@ import pytest
 import envs  # noqa: F401
 from dynamics.model import SET_SUBSTEP_SCALE, SET_TIME_TOL
 from envs.base import EnvConfig
+from envs.fidelity import REFERENCE_MODES, REFERENCE_TIME_TOL
 from tests.test_golden_envs import rollout as golden_rollout
-from tests.tolerances import ENVERR_RESTABILIZE_TIME_REL
+from tests.tolerances import ENVERR_REFERENCE_CONVERGED, ENVERR_RESTABILIZE_TIME_REL
 
 FIXED_GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_envs_fixed_substeps.json"
 
 
-@pytest.mark.parametrize("model,expected", [("modal", 1e-3), ("auto", 1e-3), ("reference", 0.0)])
+@pytest.mark.parametrize("model,expected", [("modal", 1e-3), ("auto", 1e-3),
+                                            ("reference", REFERENCE_TIME_TOL)])
 def test_default_dynamic_models_use_the_error_control(model, expected):
     cfg = EnvConfig("restabilize", model=model)
     assert cfg.rod_model.settings[SET_TIME_TOL] == expected
@@ -80,10 +82,11 @@ def pulse_schedule(model, k, period, seed=0, **kw):
 #: Found by a search over k = 1..8 full-rate steps every 17, 34 or 69 steps (a quarter, half
 #: and the whole axial period 2 pi sqrt((1 + lhat)/k_hat) = 3.44 T0 = 69 steps at the
 #: defaults), see docs/dynamics.md section 8: the schedules that restabilize on the default
-#: model. k = 4 every 34 steps restabilizes too, but the default N = 4 misses the reference by
-#: 5.3 % there (67.35 against 63.95 T0; 67.35 at time_tol 1e-4 as well: modal truncation, not
-#: time stepping); N = 6 meets it (63.95).
-PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {"n_modes": 6})]
+#: model. k = 4 every 34 steps is the sensitive one: its restabilize time is a threshold
+#: crossing of a slowly decaying ringing, and the reference before 2026-12-17 (N = 16 on fixed
+#: substeps) put it at 63.95 T0 where the converged runs (N = 8, 10, 12 at time_tol <= 1e-4)
+#: and the default model give 67.35 T0.
+PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {})]
 
 
 @pytest.mark.parametrize("k,period,kw", PULSES)
@@ -92,3 +95,35 @@ def test_bang_bang_pulses_restabilize_alike_on_default_and_reference(k, period, 
     out_r, t_r, _ = pulse_schedule("reference", k, period)
     assert out_d == out_r == "success"
     assert abs(t_d - t_r) <= ENVERR_RESTABILIZE_TIME_REL * t_r, (t_d, t_r)
+
+
+def test_reference_model_is_the_converged_route():
+    """``model="reference"`` is N = 12 on the error control at 1e-4, whatever ``time_tol``."""
+    for kw in ({}, {"time_tol": 0.0}, {"time_tol": 1e-2}):
+        cfg = EnvConfig("restabilize", model="reference", **kw)
+        assert cfg.model_modes == REFERENCE_MODES == 12
+        assert cfg.rod_model.settings[SET_TIME_TOL] == REFERENCE_TIME_TOL == 1e-4
+
+
+def _pulse_positions(steps, k=4, period=34, **kw):
+    env = gymnasium.make("RodSleeve/Restabilize-v0", **kw)
+    env.reset(seed=0)
+    on = np.array([1.0], np.float32)
+    off = np.array([0.0], np.float32)
+    rec = []
+    for i in range(steps):
+        _, _, te, tr, info = env.step(on if i % period < k else off)
+        rec.append((info["l_in"], info["u2"]))
+        assert not (te or tr)
+    env.close()
+    return np.array(rec)
+
+
+def test_reference_model_agrees_with_a_converged_run_on_bang_bang_pulses():
+    """10 T0 of full-rate pulses (4 steps in 34) from rest: ``model="reference"`` within
+    ENVERR_REFERENCE_CONVERGED of N = 12 at time_tol 1e-5 on the exit and the tip deflection
+    (the reference before, N = 16 on fixed substeps, was 6x outside)."""
+    ref = _pulse_positions(200, model="reference")
+    converged = _pulse_positions(200, model="modal", n_modes=12, time_tol=1e-5)
+    err = np.abs(ref - converged).max(axis=0)
+    assert err.max() <= ENVERR_REFERENCE_CONVERGED, err

@@ -219,3 +219,9 @@ ENV_SCENE_CACHE_GOAL = 1e-7
 #: bang-bang open-loop load pulses on Restabilize: restabilize time of the default env model
 #: against model="reference", relative (the issue's 5 %)
 ENVERR_RESTABILIZE_TIME_REL = 0.05
+
+# --- env reference model (issue 11, 2026-12-17) ----------------------------------------------
+#: model="reference" against N = 12 at time_tol 1e-5 over 10 T0 of bang-bang load pulses
+#: (full rate 4 steps in 34) on Restabilize: exit and tip deflection [lbar]. Measured 1.2e-4
+#: (u2); the reference before (N = 16 on fixed substeps 0.05 L^2) was 3.1e-3 off.
+ENVERR_REFERENCE_CONVERGED = 5e-4
