@@ -137,7 +137,7 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
                 ]
             )
         L += md_table(["scene"] + [f"tip <= {x}" for x in levels], crs)
-        from envs.base import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
+        from envs.base import REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE, REFERENCE_TIME_TOL
         from envs.fidelity import choose_model
 
         tab = model_error_rows(se)
@@ -205,10 +205,10 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
         )
         w(
             "Where no measured configuration meets the tolerance, `auto` falls back to the "
-            'env\'s `model="reference"` settings (the modal model with N = '
-            f"{REFERENCE_MODES}, substep scale {REFERENCE_SUBSTEP_SCALE:g}), whose own error "
-            f"is in the tables above (its row `N={REFERENCE_MODES}, "
-            f"sigma={REFERENCE_SUBSTEP_SCALE:g}`): the "
+            'env\'s `model="reference"` modes (N = '
+            f"{REFERENCE_MODES}, first trial substep scale {REFERENCE_SUBSTEP_SCALE:g}, "
+            "stepped by the error control at the env's `time_tol`; `model=\"reference\"` "
+            f"itself runs at time_tol {REFERENCE_TIME_TOL:g}): the "
             "fallback is the most accurate env fidelity, not a guarantee of the tolerance. "
             + qs_txt
             + "The measured ramps take "

@@ -275,7 +275,7 @@ def sweep_plan(quick: bool = False) -> dict:
     - ``modes_fine``: each N at the scene's reference substep scale and Newton tolerance
       (its spatial error alone: the rate in N);
     - ``substeps``: each ``substep_scale`` for a few N (the default Newton tolerance), and the
-      env's ``model="reference"`` settings (N = 16, 0.05);
+      env's ``model="reference"`` settings before 2026-12-17 (N = 16, 0.05);
     - ``steps``: each env step ``dt`` at the default substep scale;
     - ``order``: N = 4 at a tight Newton tolerance against the same N with substeps
       ``h <= 0.0005 L^2`` (the time-stepping error alone): the order in the substep scale,
