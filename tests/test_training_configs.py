@@ -150,3 +150,28 @@ def test_missing_torch_is_a_one_line_hint(tmp_path):
     assert r.returncode == 2 and len(err) == 1, r.stderr
     assert 'pip install -e ".[train]"' in err[0] and "torch" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says():
+    """``ppo_robust_lowstd.yaml`` is ``ppo_robust.yaml`` (same scenes, rewards, delay 0-1,
+    0.01 lbar of noise) with log_std_init -2, gamma 0.998 and 1.5M steps, nothing else; and
+    the model it builds starts with that exploration noise (std exp(-2))."""
+    import math
+
+    robust = resolve_config("ppo", RESTAB, CONFIG_DIR / "ppo_robust.yaml")
+    low = resolve_config("ppo", RESTAB, CONFIG_DIR / "ppo_robust_lowstd.yaml")
+    changed = {k for k in robust.keys() | low.keys() if robust.get(k) != low.get(k)}
+    assert changed == {"policy_kwargs", "gamma", "n_timesteps"}
+    assert low["gamma"] == 0.998 and low["n_timesteps"] == 1_500_000
+    assert low["policy_kwargs"] == {**robust["policy_kwargs"], "log_std_init": -2.0}
+    assert low["action_delay"] == [0, 1] and low["observation_noise"] == 0.01
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    from training.factory import make_vec_env
+    from training.train import _policy_kwargs
+
+    venv = make_vec_env(RESTAB, 2, 0, low["env_kwargs"], low["reset_options"])
+    model = PPO("MlpPolicy", venv, policy_kwargs=_policy_kwargs(low), n_steps=8, batch_size=8)
+    std = model.policy.log_std.detach().exp().numpy()
+    assert std == pytest.approx([math.exp(-2.0)], rel=1e-6)
