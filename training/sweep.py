@@ -281,6 +281,10 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
         if grid.errors:
             raise ValueError(f"{len(grid.errors)} sweep trial(s) failed; first: {grid.errors[0]}")
         rows = [dict(r.metrics) for r in grid]
+        unfinished = [i for i, r in enumerate(rows) if "point_id" not in r]
+        if unfinished:  # stopped trials (Ctrl-C) are not in grid.errors
+            raise RuntimeError(f"{len(unfinished)} sweep trial(s) did not finish "
+                               f"(interrupted?); no results written")
     finally:
         if started:
             ray.shutdown()
