@@ -6,6 +6,7 @@ outcome and restabilize time on the default model and on ``model="reference"``."
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 
 import gymnasium
@@ -86,13 +87,15 @@ def pulse_schedule(model, k, period, seed=0, **kw):
 #: crossing of a slowly decaying ringing, and the reference before 2026-12-17 (N = 16 on fixed
 #: substeps) put it at 63.95 T0 where the converged runs (N = 8, 10, 12 at time_tol <= 1e-4)
 #: and the default model give 67.35 T0.
-PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {})]
+PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {}),
+          # a scene neither model was tuned on (71.45 T0 on both)
+          (2, 34, {"q": 0.2, "alpha": math.radians(30.0), "lhat": 1.0})]
 
 
 @pytest.mark.parametrize("k,period,kw", PULSES)
 def test_bang_bang_pulses_restabilize_alike_on_default_and_reference(k, period, kw):
     out_d, t_d, _ = pulse_schedule("modal", k, period, **kw)
-    out_r, t_r, _ = pulse_schedule("reference", k, period)
+    out_r, t_r, _ = pulse_schedule("reference", k, period, **kw)
     assert out_d == out_r == "success"
     assert abs(t_d - t_r) <= ENVERR_RESTABILIZE_TIME_REL * t_r, (t_d, t_r)
 
