@@ -8,7 +8,7 @@
 # on 5 seeds with
 #   rodsleeve sweep --env RodSleeve/Tilt-v0 --config training/configs/ppo_robust_tilt.yaml \
 #       --seeds 0-4 --num-cpus 1 --cpus-per-trial 1 --out sweeps --name tilt_robust
-# results (and what was run of it) in docs/training_robust_tilt_track.md.
+# results in docs/training_robust_tilt_track.md (the 5-seed run there: --timesteps 1500000).
 default: &default
   n_timesteps: !!float 3e6
   n_envs: 32
