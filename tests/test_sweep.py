@@ -189,3 +189,38 @@ def test_grid_sweep_serially_trains_every_point_on_every_seed(tmp_path, tiny_ppo
     for r, epochs in zip(res.rows, (1, 2)):
         run_cfg = yaml.safe_load((pathlib.Path(r["run_dir"]) / "config.yaml").read_text())
         assert run_cfg["n_epochs"] == epochs and r["seed"] == 3
+
+
+def test_sweep_evaluates_at_every_requested_delay(tmp_path, tiny_ppo_config):
+    """``eval_delays=(0, 1)``: the row has the delay-1 metrics, equal to evaluating the saved
+    agent at one step of delay on the same episodes; the CSV and the aggregates carry them."""
+    import csv
+
+    from training.evaluate import agent_policy, evaluate_policies, load_run, scene_settings
+    from training.sweep import SweepSpec, run_sweep
+
+    cfg = tiny_ppo_config(n_timesteps=1024)
+    res = run_sweep(SweepSpec(config=str(cfg), seeds=(5,), eval_episodes=3, eval_seed=777,
+                              eval_delays=(0, 1), out=str(tmp_path), name="delays",
+                              backend="serial", reps=200))
+    (row,) = res.rows
+    run = load_run(row["run_dir"], "best")
+    env_kwargs, options = scene_settings(run.config, "config")
+    for d, key in ((0, "success_rate"), (1, "success_rate_d1")):
+        st = evaluate_policies(run.env_id, env_kwargs, options,
+                               [("agent", "agent", {}, agent_policy(run.model, run.vecnormalize))],
+                               [777, 778, 779], action_delay=d)[0]
+        assert row[key] == st.success_rate
+        assert row["mean_time" if d == 0 else "mean_time_d1"] == pytest.approx(
+            st.mean_restabilize_time, nan_ok=True)
+    header = next(csv.reader(open(pathlib.Path(res.sweep_dir) / "trials.csv")))
+    assert {"success_rate_d1", "mean_time_d1", "tracking_error_d1"} <= set(header)
+    assert res.aggregates["default"]["success_rate_d1"]["n"] == 1
+
+
+@pytest.mark.parametrize("delays", [(), (0, 0), (-1,), (0, 101)])
+def test_bad_eval_delays_are_refused_naming_them(tmp_path, delays):
+    from training.sweep import SweepSpec, run_sweep
+
+    with pytest.raises(ValueError, match="eval_delays"):
+        run_sweep(SweepSpec(eval_delays=delays, out=str(tmp_path), backend="serial"))

@@ -18,6 +18,19 @@ from .cli_training import _guard
 __all__ = ["add_experiment_parsers", "run_optimize", "run_sweep"]
 
 
+def _delays(text: str) -> tuple:
+    """``0,1``: integers (their range is checked by the sweep)."""
+    try:
+        out = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise ValueError(f"--eval-delays {text!r} is not allowed; allowed: integers in [0, 100], "
+                         f"e.g. 0,1") from None
+    if not out:
+        raise ValueError(f"--eval-delays {text!r} is not allowed; allowed: one or more integers "
+                         f"in [0, 100], e.g. 0,1")
+    return out
+
+
 def _seeds(text: str) -> tuple:
     """``0,1,2`` or ``0-4`` (inclusive) or a mix."""
     out = []
@@ -77,6 +90,12 @@ def add_experiment_parsers(subparsers) -> None:
         "--eval-episodes", type=int, default=100, help="fresh episodes per trial (default 100)"
     )
     p.add_argument("--eval-seed", type=int, default=10_000, help="first evaluation seed")
+    p.add_argument(
+        "--eval-delays",
+        default="0",
+        help="action delays [control steps] of the evaluation, e.g. 0,1: the first gives "
+        "success_rate/mean_time/tracking_error, the others <metric>_d<delay> (default 0)",
+    )
     p.add_argument("--out", default="sweeps", help="folder of the sweep folders")
     p.add_argument(
         "--name",
@@ -169,6 +188,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         model=args.model,
         eval_episodes=args.eval_episodes,
         eval_seed=args.eval_seed,
+        eval_delays=_delays(args.eval_delays),
         out=args.out,
         name=args.name,
         backend=args.backend,

@@ -46,6 +46,15 @@ __all__ = ["SweepResult", "SweepSpec", "grid_points", "run_sweep", "run_trial"]
 
 TUNE_EXTRA_HINT = 'pip install -e ".[tune]"'
 _METRICS = ("success_rate", "mean_time", "tracking_error", "train_wall_s")
+#: the evaluation metrics that are repeated, suffixed ``_d<delay>``, for every further delay of
+#: ``SweepSpec.eval_delays``
+_DELAYED = ("success_rate", "mean_time", "tracking_error")
+
+
+def _metrics(delays=(0,)) -> tuple:
+    """The aggregated metrics: the first delay's under the plain names, then the others'."""
+    extra = tuple(f"{m}_d{d}" for d in tuple(delays)[1:] for m in _DELAYED)
+    return _METRICS[:3] + extra + _METRICS[3:]
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,10 @@ class SweepSpec:
     eval_episodes: int = 100
     """Episodes of each trial's final evaluation (fresh seeds)."""
     eval_seed: int = 10_000
+    eval_delays: tuple = (0,)
+    """Action delays [control steps] of the final evaluation, on the same episodes: the first
+    gives the row's ``success_rate``, ``mean_time``, ``tracking_error``; every further ``d``
+    adds them as ``<metric>_d<d>`` (aggregated too), e.g. ``(0, 1)`` for a robust config."""
     out: str = "sweeps"
     name: str = "{env}__{algo}__{time}"
     backend: str = "ray"
@@ -82,6 +95,7 @@ class SweepSpec:
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["seeds"] = list(self.seeds)
+        d["eval_delays"] = list(self.eval_delays)
         return d
 
 
@@ -137,27 +151,40 @@ def run_trial(config: dict) -> dict:
     run = load_run(res.run_dir, "best")
     env_kwargs, options = scene_settings(run.config, "config")
     seeds = [int(spec["eval_seed"]) + e for e in range(int(spec["eval_episodes"]))]
-    t0 = time.perf_counter()
-    with numba_threads(1):
-        st = evaluate_policies(
-            run.env_id,
-            env_kwargs,
-            options,
-            [("agent", "agent", {}, agent_policy(run.model, run.vecnormalize))],
-            seeds,
-        )[0]
+    delays = [int(d) for d in (spec.get("eval_delays") or [0])]
     task = _TASKS[run.env_id]
+    t0 = time.perf_counter()
+    evals = {}
+    with numba_threads(1):
+        for d in delays:
+            st = evaluate_policies(
+                run.env_id,
+                env_kwargs,
+                options,
+                [("agent", "agent", {}, agent_policy(run.model, run.vecnormalize))],
+                seeds,
+                action_delay=d,
+            )[0]
+            evals[d] = {
+                "success_rate": st.success_rate,
+                "mean_time": st.mean_restabilize_time if task != "track" else math.nan,
+                "tracking_error": st.mean_tracking_error if task == "track" else math.nan,
+                "failures": st.failures,
+            }
+    first = evals[delays[0]]
+    delayed = {f"{m}_d{d}": evals[d][m] for d in delays[1:] for m in _DELAYED}
     return {
         "point": _point_name(point),
         "point_id": int(config["point_id"]),
         "seed": seed,
-        "success_rate": st.success_rate,
-        "mean_time": st.mean_restabilize_time if task != "track" else math.nan,
-        "tracking_error": st.mean_tracking_error if task == "track" else math.nan,
+        "success_rate": first["success_rate"],
+        "mean_time": first["mean_time"],
+        "tracking_error": first["tracking_error"],
+        **delayed,
         "train_wall_s": res.wall_s,
         "eval_wall_s": time.perf_counter() - t0,
         "timesteps": res.timesteps,
-        "failures": json.dumps(st.failures),
+        "failures": json.dumps(first["failures"]),
         "run_dir": res.run_dir,
         "niceness": os.nice(0),
     }
@@ -183,7 +210,7 @@ class SweepResult:
                  f"({self.backend})"]
         for name, agg in self.aggregates.items():
             lines.append(f"  {name}: {agg['n_trials']} seeds")
-            for metric in _METRICS:
+            for metric in [k for k, v in agg.items() if isinstance(v, dict)]:
                 a = agg.get(metric)
                 if not a or a["n"] == 0:
                     continue
@@ -211,6 +238,11 @@ def _check(spec: SweepSpec):
     for s in spec.seeds:
         check_int("seed", s, 0, 2**31 - 1)
     check_int("eval_episodes", spec.eval_episodes, 1, 100_000)
+    if not spec.eval_delays or len(set(spec.eval_delays)) != len(spec.eval_delays):
+        raise ValueError(f"eval_delays = {spec.eval_delays!r} is not allowed; allowed: one or "
+                         f"more distinct delays in [0, 100] control steps")
+    for d in spec.eval_delays:
+        check_int("eval_delays entry", d, 0, 100)
     check_int("reps", spec.reps, 100, 10**6)
     if spec.num_cpus is not None:
         check_int("num_cpus", spec.num_cpus, 1, 100_000)
@@ -288,23 +320,24 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
     finally:
         if started:
             ray.shutdown()
-    keep = set(_row_keys())
+    keep = set(_row_keys(spec.eval_delays))
     return [{k: v for k, v in r.items() if k in keep} for r in rows]
 
 
-def _row_keys():
-    return ("point", "point_id", "seed", "success_rate", "mean_time", "tracking_error",
-            "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir", "niceness")
+def _row_keys(delays=(0,)):
+    extra = tuple(f"{m}_d{d}" for d in tuple(delays)[1:] for m in _DELAYED)
+    return ("point", "point_id", "seed", "success_rate", "mean_time", "tracking_error") + extra + (
+        "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir", "niceness")
 
 
-def _aggregates(rows, reps):
+def _aggregates(rows, reps, delays=(0,)):
     from .stats import aggregate
 
     out = {}
     for name in dict.fromkeys(r["point"] for r in rows):
         sel = [r for r in rows if r["point"] == name]
         agg = {"n_trials": len(sel), "seeds": [r["seed"] for r in sel]}
-        for metric in _METRICS:
+        for metric in _metrics(delays):
             vals = [float(r[metric]) for r in sel]
             agg[metric] = dict(aggregate(vals, reps=reps))
         out[name] = agg
@@ -399,10 +432,10 @@ def run_sweep(spec: SweepSpec) -> SweepResult:
     rows.sort(key=lambda r: (r["point_id"], r["seed"]))
     wall = time.perf_counter() - t0
     with open(sweep_dir / "trials.csv", "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(_row_keys()))
+        w = csv.DictWriter(fh, fieldnames=list(_row_keys(spec.eval_delays)))
         w.writeheader()
         w.writerows(rows)
-    aggs = _aggregates(rows, spec.reps)
+    aggs = _aggregates(rows, spec.reps, spec.eval_delays)
     plot = sweep_dir / "performance_profile.png"
     _plot(rows, plot, _TASKS[spec.env_id])
     result = SweepResult(sweep_dir=str(sweep_dir), rows=tuple(rows), aggregates=aggs,
