@@ -62,22 +62,33 @@ def test_the_default_model_is_deterministic_and_differs_from_the_fixed_one():
     assert a != _rollout("Restabilize", "modal", time_tol=0.0)
 
 
-def pulse_schedule(model, k, period, seed=0, **kw):
+def _pulse_infos(k, period, seed=0, **kw):
     """Bang-bang open loop on Restabilize: full load rate (a = 1) for the first ``k`` steps
-    of every ``period`` steps, zero otherwise, to the end of the episode (the load saturates
-    at p_max). Returns ``(outcome, restabilize_time [T0], steps)``."""
-    env = gymnasium.make("RodSleeve/Restabilize-v0", model=model, **kw)
+    of every ``period`` steps, zero otherwise. Yields ``(info, ended)`` per step until the
+    episode ends (the load saturates at p_max)."""
+    env = gymnasium.make("RodSleeve/Restabilize-v0", **kw)
     env.reset(seed=seed)
     on = np.array([1.0], np.float32)
     off = np.array([0.0], np.float32)
     i = 0
-    while True:
-        _, _, te, tr, info = env.step(on if i % period < k else off)
-        i += 1
-        if te or tr:
-            break
-    env.close()
-    return info["outcome"], float(info["restabilize_time"]), i
+    try:
+        while True:
+            _, _, te, tr, info = env.step(on if i % period < k else off)
+            i += 1
+            yield info, te or tr
+            if te or tr:
+                return
+    finally:
+        env.close()
+
+
+def pulse_schedule(model, k, period, seed=0, **kw):
+    """The bang-bang open loop (:func:`_pulse_infos`) to the end of the episode. Returns
+    ``(outcome, restabilize_time [T0], steps)``."""
+    steps = 0
+    for info, _ in _pulse_infos(k, period, seed, model=model, **kw):
+        steps += 1
+    return info["outcome"], float(info["restabilize_time"]), steps
 
 
 #: Found by a search over k = 1..8 full-rate steps every 17, 34 or 69 steps (a quarter, half
@@ -109,16 +120,13 @@ def test_reference_model_is_the_converged_route():
 
 
 def _pulse_positions(steps, k=4, period=34, **kw):
-    env = gymnasium.make("RodSleeve/Restabilize-v0", **kw)
-    env.reset(seed=0)
-    on = np.array([1.0], np.float32)
-    off = np.array([0.0], np.float32)
+    """Exit and tip deflection [lbar] over the first ``steps`` steps of the bang-bang loop."""
     rec = []
-    for i in range(steps):
-        _, _, te, tr, info = env.step(on if i % period < k else off)
+    for info, ended in _pulse_infos(k, period, **kw):
         rec.append((info["l_in"], info["u2"]))
-        assert not (te or tr)
-    env.close()
+        assert not ended
+        if len(rec) == steps:
+            break
     return np.array(rec)
 
 

@@ -222,6 +222,6 @@ ENVERR_RESTABILIZE_TIME_REL = 0.05
 
 # --- env reference model (issue 11, 2026-12-17) ----------------------------------------------
 #: model="reference" against N = 12 at time_tol 1e-5 over 10 T0 of bang-bang load pulses
-#: (full rate 4 steps in 34) on Restabilize: exit and tip deflection [lbar]. Measured 1.2e-4
-#: (u2); the reference before (N = 16 on fixed substeps 0.05 L^2) was 3.1e-3 off.
+#: (full rate 4 steps in 34) on Restabilize: exit and tip deflection [lbar]. Measured 1.0e-4
+#: (u2, against N = 12 at 1e-6); the reference before (N = 16 on fixed substeps 0.05 L^2) was 3.1e-3 off.
 ENVERR_REFERENCE_CONVERGED = 5e-4

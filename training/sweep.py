@@ -45,16 +45,24 @@ from dynamics.jsonio import dumps
 __all__ = ["SweepResult", "SweepSpec", "grid_points", "run_sweep", "run_trial"]
 
 TUNE_EXTRA_HINT = 'pip install -e ".[tune]"'
-_METRICS = ("success_rate", "mean_time", "tracking_error", "train_wall_s")
-#: the evaluation metrics that are repeated, suffixed ``_d<delay>``, for every further delay of
-#: ``SweepSpec.eval_delays``
+#: the evaluation metrics of a trial; every delay of ``SweepSpec.eval_delays`` after the first
+#: repeats them, suffixed ``_d<delay>``
 _DELAYED = ("success_rate", "mean_time", "tracking_error")
 
 
+def _delayed_names(delays) -> tuple:
+    """``(name, metric, delay)`` of the columns of every delay after the first."""
+    return tuple((f"{m}_d{d}", m, d) for d in tuple(delays)[1:] for m in _DELAYED)
+
+
+def _evaluated(delays=(0,)) -> tuple:
+    """The evaluation columns: the first delay's under the plain names, then the others'."""
+    return _DELAYED + tuple(n for n, _, _ in _delayed_names(delays))
+
+
 def _metrics(delays=(0,)) -> tuple:
-    """The aggregated metrics: the first delay's under the plain names, then the others'."""
-    extra = tuple(f"{m}_d{d}" for d in tuple(delays)[1:] for m in _DELAYED)
-    return _METRICS[:3] + extra + _METRICS[3:]
+    """The aggregated metrics: the evaluation columns and the training wall time."""
+    return _evaluated(delays) + ("train_wall_s",)
 
 
 @dataclass(frozen=True)
@@ -172,7 +180,7 @@ def run_trial(config: dict) -> dict:
                 "failures": st.failures,
             }
     first = evals[delays[0]]
-    delayed = {f"{m}_d{d}": evals[d][m] for d in delays[1:] for m in _DELAYED}
+    delayed = {name: evals[d][m] for name, m, d in _delayed_names(delays)}
     return {
         "point": _point_name(point),
         "point_id": int(config["point_id"]),
@@ -325,8 +333,7 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
 
 
 def _row_keys(delays=(0,)):
-    extra = tuple(f"{m}_d{d}" for d in tuple(delays)[1:] for m in _DELAYED)
-    return ("point", "point_id", "seed", "success_rate", "mean_time", "tracking_error") + extra + (
+    return ("point", "point_id", "seed") + _evaluated(delays) + (
         "train_wall_s", "eval_wall_s", "timesteps", "failures", "run_dir", "niceness")
 
 
