@@ -16,6 +16,10 @@
 
 Timings on a shared machine are noisy: compare the ratios within one run; the load average
 and the cores kept busy by other processes are recorded with the figures.
+
+``python -m benchmarks.env_batch --overhead [--models ...] [--batches 1,64,1024,4096]``
+prints only the Python per vector step (seconds, not minutes: no kernel runs), for A/B runs
+of two versions of the env in one session.
 """
 
 from __future__ import annotations
@@ -30,7 +34,8 @@ import numpy as np
 from benchmarks.common import QUICK_BUSY_INTERVAL_S
 
 __all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "matmul_peak", "cartpole_rate",
-           "flops_per_rod_step", "vector_rates", "python_overhead_us", "bench", "main"]
+           "flops_per_rod_step", "vector_rates", "python_overhead_us", "overhead_table",
+           "bench", "main"]
 
 ENV = "RodSleeve/Restabilize-v0"
 MODELS = ("quasistatic", "modal", "auto")
@@ -123,9 +128,10 @@ def _noop(*args):
 def python_overhead_us(model: str, B: int, rounds: int = 5, n: int = 300) -> float:
     """The Python around the kernel per vector step [us]: ``vec.step`` with the env's compiled
     step kernel replaced by a Python no-op (everything else as in a real step: action check,
-    buffer turn, bookkeeping pass, info dict; the no-op's call is included), best of
-    ``rounds`` runs of ``n`` steps. Measured directly, not as a difference of two noisy
-    times; nothing resets (the state does not move)."""
+    buffer turn, bookkeeping pass, info dict; the no-op's call is included; the step
+    kernel's own copy of each row's reward into the returned array, one store per row while
+    the row is in cache, is not), best of ``rounds`` runs of ``n`` steps. Measured directly,
+    not as a difference of two noisy times; nothing resets (the state does not move)."""
     vec = _make(model, B).unwrapped
     vec.reset(seed=0)
     vec._step_kernel = _noop
@@ -197,13 +203,52 @@ def print_report(res: dict) -> None:
               f"{'-' if fl is None else format(r['random_peak_fraction'], '.2%'):>9s}")
 
 
+def overhead_table(models=MODELS, batches=BATCHES, rounds: int = 7, n: int = 300) -> dict:
+    """:func:`python_overhead_us` for each fidelity and batch size (``--overhead``)."""
+    out = dict(env=ENV, load_average_start=os.getloadavg()[0], rounds=rounds, n=n)
+    out["rows"] = [dict(model=m, B=B, python_overhead_us=python_overhead_us(m, B, rounds, n))
+                   for m in models for B in batches]
+    out["load_average_end"] = os.getloadavg()[0]
+    return out
+
+
+def _batches(text):
+    try:
+        batches = tuple(int(x) for x in text.split(","))
+    except ValueError:
+        batches = ()
+    if not batches or min(batches) < 1:
+        raise argparse.ArgumentTypeError(f"--batches = {text!r} is not allowed; allowed: "
+                                         "positive integers separated by commas")
+    return batches
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--models", default=",".join(MODELS))
+    ap.add_argument("--batches", type=_batches, default=None,
+                    help="batch sizes, e.g. 1,64,1024,4096 (default: all, or the quick ones)")
+    ap.add_argument("--overhead", action="store_true",
+                    help="only the Python per vector step (kernel replaced by a no-op)")
     args = ap.parse_args(argv)
-    res = bench(quick=args.quick, models=tuple(args.models.split(",")))
+    models = tuple(args.models.split(","))
+    bad = [m for m in models if m not in MODELS]
+    if bad:
+        ap.error(f"--models = {args.models!r} is not allowed; allowed: names from {MODELS}")
+    if args.overhead:
+        res = overhead_table(models, args.batches or BATCHES)
+        if args.json:
+            print(json.dumps(res, indent=1))
+        else:
+            print(f"Python per vector step [us], {res['env']}, best of {res['rounds']} runs of "
+                  f"{res['n']} steps; load average {res['load_average_start']:.2f} -> "
+                  f"{res['load_average_end']:.2f}")
+            for r in res["rows"]:
+                print(f"  {r['model']:11s} {r['B']:5d} {r['python_overhead_us']:7.2f}")
+        return 0
+    res = bench(quick=args.quick, models=models, batches=args.batches)
     if args.json:
         print(json.dumps(res, indent=1))
     else:

@@ -946,33 +946,46 @@ def step_auto(action, consts, episode, tab, bounds, xi, weights, integ, phi, dph
 # Each row loop is written once (a plain Python function over the batch's rows) and compiled
 # twice: with numba.prange in parallel for large batches, and in one thread for small ones,
 # where waking the worker threads costs more than the steps (same arguments, same results).
-def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, skip):
+def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, rewards, skip):
     """:func:`step_qs` over a batch: ``actions`` (B, 2), ``consts`` (B, NC), ``episode`` (B, NE),
     ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
-    ``outcome`` (B,) int64; rows with ``skip[b]`` (B,) bool are left alone."""
+    ``outcome`` (B,) int64, ``rewards`` (B,) float64 (the step's ``info[b, I_REWARD]``,
+    copied while the row is in cache: the vector env returns it); rows with ``skip[b]`` (B,)
+    bool are left alone, with reward 0."""
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             outcome[b] = step_qs(actions[b], consts[b], episode[b], tab, bounds, obs[b], info[b])
+            rewards[b] = info[b, I_REWARD]
+        else:
+            rewards[b] = 0.0
 
 
 def _dyn_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
-              settings, work, obs, info, outcome, skip):
-    """:func:`step_dyn` over a batch (``work`` (B, W), one row per env)."""
+              settings, work, obs, info, outcome, rewards, skip):
+    """:func:`step_dyn` over a batch (``work`` (B, W), one row per env; the other arguments
+    as :func:`_qs_rows`')."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             outcome[b] = step_dyn_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                         work[b], obs[b], info[b])
+            rewards[b] = info[b, I_REWARD]
+        else:
+            rewards[b] = 0.0
 
 
 def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
-               settings, proj, work, obs, info, outcome, skip):
-    """:func:`step_auto` over a batch (``work`` (B, W), one row per env)."""
+               settings, proj, work, obs, info, outcome, rewards, skip):
+    """:func:`step_auto` over a batch (``work`` (B, W), one row per env; the other arguments
+    as :func:`_qs_rows`')."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             outcome[b] = step_auto_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                          proj, work[b], obs[b], info[b])
+            rewards[b] = info[b, I_REWARD]
+        else:
+            rewards[b] = 0.0
 
 
 def _reset_rows(mask, consts, episode, tab, bounds, obs, info, outcome):

@@ -76,65 +76,114 @@ def _read_only(a):
 
 
 @numba.njit(cache=True)
-def _take_actions(actions, act, autoreset):
-    """Copy ``actions`` (B, dim) into the float64 ``act`` (B, 2) in one pass; returns
-    ``(all finite, any row to autoreset)``. The loops are written out for one and two
-    entries and free of branches (``x - x`` is 0 for a finite ``x``, NaN otherwise), so that
-    LLVM vectorizes them: 7 us at 4096 rows against 23 us for the generic loop."""
+def _take_actions(actions, act):
+    """Copy ``actions`` (B, dim) into the float64 ``act`` (B, 2) in one pass; returns whether
+    every entry is finite. The loops are written out for one and two entries and free of
+    branches and of floating-point sums (``x - x`` is 0 for a finite ``x``, NaN otherwise;
+    the finite flags are or-ed as integers, which LLVM may reorder), so that they vectorize."""
     B = actions.shape[0]
     dim = actions.shape[1]
-    bad = 0.0
+    bad = 0
     if dim == 1:
         for b in range(B):
-            x = np.float64(actions[b, 0])
-            bad += x - x
-            act[b, 0] = x
+            act[b, 0] = np.float64(actions[b, 0])
+        for b in range(B):
+            x = actions[b, 0]
+            bad |= (x - x) != 0.0
     elif dim == 2:
         for b in range(B):
-            x = np.float64(actions[b, 0])
-            y = np.float64(actions[b, 1])
-            bad += (x - x) + (y - y)
-            act[b, 0] = x
-            act[b, 1] = y
+            act[b, 0] = np.float64(actions[b, 0])
+            act[b, 1] = np.float64(actions[b, 1])
+        for b in range(B):
+            x = actions[b, 0]
+            y = actions[b, 1]
+            bad |= ((x - x) != 0.0) | ((y - y) != 0.0)
     else:
         for b in range(B):
             for j in range(dim):
-                x = np.float64(actions[b, j])
-                bad += x - x
-                act[b, j] = x
-    n_reset = 0
-    for b in range(autoreset.shape[0]):
-        n_reset += autoreset[b]
-    return bad == 0.0, n_reset > 0
+                x = actions[b, j]
+                act[b, j] = np.float64(x)
+                bad |= (x - x) != 0.0
+    return bad == 0
+
+
+# _settle zeroes a fresh row's outcome with a mask: 0 must read as "running" (no flag)
+if kernels.OUTCOME_RUNNING != 0:  # pragma: no cover
+    raise ImportError(f"envs.vector needs OUTCOME_RUNNING = 0, not {kernels.OUTCOME_RUNNING}")
 
 
 @numba.njit(cache=True)
-def _settle(steps, outcome, fresh, info, max_steps, rewards, terminated, truncated,
-            outcome_out, autoreset):
+def _settle(steps, outcome, fresh, max_steps, rewards, terminated, truncated, outcome_out,
+            autoreset):
     """The bookkeeping after one vector step, in one pass over the rows: episode step counts
-    (``max_steps`` > 0: the time limit), the returned flags, rewards and outcomes; rows
-    ``fresh`` (reset at this step, their action ignored) return reward 0, no flags and
-    outcome 0. ``autoreset`` (may be ``fresh`` itself) gets the rows to reset next step."""
-    for b in range(steps.shape[0]):
-        if fresh[b]:
-            steps[b] = 0
-            outcome[b] = 0
-            rewards[b] = 0.0
-            terminated[b] = False
-            truncated[b] = False
-            outcome_out[b] = 0
-            autoreset[b] = False
-            continue
-        s = steps[b] + 1
+    ``steps`` (``max_steps`` > 0: the time limit), the returned flags, rewards and outcomes
+    ``outcome_out`` from the kernel's ``outcome``; ``rewards`` come written by the step
+    kernel (its rows' ``info[b, I_REWARD]``). Rows ``fresh`` (reset at this step, their
+    action ignored) return reward 0, no flags and outcome 0, and their step count and
+    ``outcome`` are zeroed. ``autoreset`` (an array other than ``fresh``) gets the rows to
+    reset next step; returns their number.
+
+    The bool arrays come as ``uint8`` views, and the loop is free of branches (selects and
+    masks), so that LLVM vectorizes it (numba's bool loads and stores and the branches on
+    them do not): 4096 rows in about a third of the time of the branchy loop."""
+    B = steps.shape[0]
+    limit = max_steps if max_steps > 0 else np.iinfo(np.int64).max
+    n_reset = 0
+    for b in range(B):
+        f = fresh[b]
+        keep = np.int64(f) - np.int64(1)  # all ones for a row stepped, 0 for a fresh row
+        s = (steps[b] + 1) & keep
+        o = outcome[b] & keep
         steps[b] = s
-        o = outcome[b]
-        te = o != kernels.OUTCOME_RUNNING
-        tr = max_steps > 0 and s >= max_steps and not te
-        rewards[b] = info[b, kernels.I_REWARD]
+        outcome[b] = o
+        te = np.uint8(o != kernels.OUTCOME_RUNNING)
+        tr = np.uint8(s >= limit) & (te ^ np.uint8(1))
+        rewards[b] = 0.0 if f else rewards[b]
         terminated[b] = te
         truncated[b] = tr
-        outcome_out[b] = kernels.OUTCOME_TRUNCATED if tr else o
-        autoreset[b] = te or tr
+        outcome_out[b] = o if tr == 0 else kernels.OUTCOME_TRUNCATED
+        a = te | tr
+        autoreset[b] = a
+        n_reset += a
+    return n_reset
+
+
+class _Outputs:
+    """One of the env's two sets of output arrays, used in turn (module docstring): the
+    observations ``obs`` (B, NO) float32 and the info table ``info`` (B, NI) written by the
+    kernels, the returned ``rewards``, ``terminated``, ``truncated`` and ``outcome`` (B,)
+    written by :func:`_settle`, and ``views``: the info dict's values (read-only columns of
+    ``info``, ``outcome`` and the ``_<key>`` masks).
+
+    :meth:`held` says whether any of these arrays is referenced from outside (its reference
+    count above the one at creation): the caller may hold any returned array alone, an info
+    column or the info dict as well as ``obs``."""
+
+    __slots__ = ("obs", "info", "views", "rewards", "terminated", "truncated", "outcome",
+                 "flags_u8", "_arrays", "_baseline")
+
+    def __init__(self, B: int, all_rows: np.ndarray):
+        self.obs = np.zeros((B, kernels.NO), dtype=np.float32)
+        self.info = np.zeros((B, kernels.NI))
+        self.rewards = np.zeros(B)
+        self.terminated = np.zeros(B, dtype=np.bool_)
+        self.truncated = np.zeros(B, dtype=np.bool_)
+        self.outcome = np.zeros(B, dtype=np.int64)
+        self.flags_u8 = (self.terminated.view(np.uint8), self.truncated.view(np.uint8))
+        views = {key: _read_only(self.info[:, col]) for col, key in enumerate(kernels.INFO_KEYS)}
+        views["outcome"] = self.outcome
+        for key in list(views):
+            views["_" + key] = all_rows
+        self.views = views
+        self._arrays = (self.obs, self.info, self.rewards, self.terminated, self.truncated,
+                        self.outcome, *(views[key] for key in kernels.INFO_KEYS))
+        self._baseline = self._count()
+
+    def _count(self) -> int:
+        return sum(map(sys.getrefcount, self._arrays))
+
+    def held(self) -> bool:
+        return self._count() != self._baseline
 
 
 class RodSleeveVectorEnv(VectorEnv):
@@ -165,15 +214,18 @@ class RodSleeveVectorEnv(VectorEnv):
         self._consts = np.tile(cfg.consts_template, (B, 1))
         self._episode = np.zeros((B, cfg.episode_size))
         self._all_rows = _read_only(np.ones(B, dtype=np.bool_))  # every env has every key
-        self._bufs = [None, None]  # (obs, info, views, refs) used in turn; see the docstring
+        self._bufs = [_Outputs(B, self._all_rows), _Outputs(B, self._all_rows)]  # in turn
         self._cur = 0
-        self._new_buffers(0)
-        self._new_buffers(1)
-        self._obs, self._info = self._bufs[0][0], self._bufs[0][1]
+        self._out = self._bufs[0]
+        self._obs, self._info = self._out.obs, self._out.info
         self._act = np.zeros((B, 2))
         self._outcome = np.zeros(B, dtype=np.int64)
         self._steps = np.zeros(B, dtype=np.int64)
-        self._autoreset = np.zeros(B, dtype=np.bool_)
+        self._autoreset = np.zeros(B, dtype=np.bool_)  # the rows to reset at the next step
+        self._any_reset = False  # self._autoreset.any()
+        self._autoreset_spare = np.zeros(B, dtype=np.bool_)  # _settle's output, then swapped
+        self._autoreset_u8 = self._autoreset.view(np.uint8)  # the same masks for _settle
+        self._autoreset_spare_u8 = self._autoreset_spare.view(np.uint8)
         self._tab = cfg.table.tab
         self._bounds = cfg.bounds
         if cfg.dynamic:
@@ -205,34 +257,15 @@ class RodSleeveVectorEnv(VectorEnv):
             self._model_args = ()
 
     # ------------------------------------------------------------------ output buffers
-    def _new_buffers(self, k):
-        """A fresh pair of output buffers in slot ``k`` (the info columns as read-only views)."""
-        B = self.num_envs
-        obs = np.zeros((B, kernels.NO), dtype=np.float32)
-        info = np.zeros((B, kernels.NI))
-        views = {}
-        for key, col in zip(kernels.INFO_KEYS, info.T):
-            views[key] = _read_only(col)
-        views["outcome"] = None
-        for key in list(views):
-            views["_" + key] = self._all_rows
-        self._bufs[k] = [obs, info, views, None]
-        del obs, info, col  # the baseline counts the slot's own references only
-        self._bufs[k][3] = self._refs(k)
-
-    def _refs(self, k):
-        """Reference counts of slot ``k``'s buffers (more than at creation: held outside)."""
-        slot = self._bufs[k]
-        return sys.getrefcount(slot[0]), sys.getrefcount(slot[1])
-
     def _rotate(self, keep_all: bool):
         """Make the other slot current (a fresh one if its arrays are still held outside);
         ``keep_all``: copy every row of the current one into it (partial reset), else only
         the info columns a step may leave unwritten (:data:`_STICKY_INFO_AUTO`)."""
         k = 1 - self._cur
-        if self._refs(k) != self._bufs[k][3]:
-            self._new_buffers(k)
-        obs, info = self._bufs[k][0], self._bufs[k][1]
+        if self._bufs[k].held():
+            self._bufs[k] = _Outputs(self.num_envs, self._all_rows)
+        out = self._bufs[k]
+        obs, info = out.obs, out.info
         if keep_all:
             obs[:] = self._obs
             info[:] = self._info
@@ -240,6 +273,7 @@ class RodSleeveVectorEnv(VectorEnv):
             for col in self._sticky:
                 info[:, col] = self._info[:, col]
         self._cur = k
+        self._out = out
         self._obs, self._info = obs, info
 
     # ------------------------------------------------------------------ seeding and scenes
@@ -317,6 +351,7 @@ class RodSleeveVectorEnv(VectorEnv):
         self._reset_rows(mask)
         self._steps[:] = 0
         self._autoreset[:] = False
+        self._any_reset = False
         return self._obs, self._infos(self._outcome.copy(), self._all_rows)
 
     def _partial_reset(self, mask, seed, options):
@@ -354,24 +389,23 @@ class RodSleeveVectorEnv(VectorEnv):
             self._options = kept
         self._steps[mask] = 0
         self._autoreset[mask] = False
+        self._any_reset = bool(self._autoreset.any())
         self._outcome[mask] = 0
         return self._obs, self._infos(self._outcome.copy(), _read_only(mask))
 
     def step(self, actions):
         if self._rngs is None:
             raise RuntimeError("step() called before reset(); call reset() first")
-        ar = self._autoreset
+        ar = self._autoreset  # the rows reset at this step (their actions ignored)
         if (type(actions) is np.ndarray and actions.shape == self._act_shape
                 and actions.dtype in _FAST_DTYPES):
-            finite, any_reset = _take_actions(actions, self._act, ar)
-            if not finite:
+            if not _take_actions(actions, self._act):
                 check_action(actions, self._act_shape)  # raises, naming the action
         else:
             a = check_action(actions, self._act_shape)
             self._act[:, :self._act_shape[1]] = a
-            any_reset = bool(ar.any())
         self._rotate(keep_all=False)
-        if any_reset:
+        if self._any_reset:
             self._reset_rows(ar)
         if self._delay is not None:  # apply the actions given action_delay steps ago
             slot = self._delay_slot
@@ -380,24 +414,25 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[:, slot] = given
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
+        out = self._out
         self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
-                          *self._model_args, self._obs, self._info, self._outcome, ar)
+                          *self._model_args, self._obs, self._info, self._outcome, out.rewards,
+                          ar)
         if self._noisy:
             for i in np.flatnonzero(~ar):
                 self._add_noise(i)
-        B = self.num_envs
-        rewards = np.empty(B)
-        terminated = np.empty(B, dtype=np.bool_)
-        truncated = np.empty(B, dtype=np.bool_)
-        outcome = np.empty(B, dtype=np.int64)
-        _settle(self._steps, self._outcome, ar, self._info, self._max_steps, rewards,
-                terminated, truncated, outcome, ar)  # ar becomes the next autoreset mask
-        return self._obs, rewards, terminated, truncated, self._infos(outcome, self._all_rows)
+        ar_u8, next_u8 = self._autoreset_u8, self._autoreset_spare_u8
+        self._any_reset = _settle(self._steps, self._outcome, ar_u8, self._max_steps,
+                                  out.rewards, *out.flags_u8, out.outcome, next_u8) > 0
+        # the next autoreset mask is the one _settle wrote; this step's is written next time
+        self._autoreset, self._autoreset_spare = self._autoreset_spare, ar
+        self._autoreset_u8, self._autoreset_spare_u8 = next_u8, ar_u8
+        return self._obs, out.rewards, out.terminated, out.truncated, dict(out.views)
 
     def _infos(self, outcome, present) -> dict:
         """The info of the current buffer: read-only column views, ``outcome``, and the
         ``_<key>`` masks ``present``."""
-        info = dict(self._bufs[self._cur][2])
+        info = dict(self._out.views)
         info["outcome"] = outcome
         if present is not self._all_rows:
             for key in list(info):
