@@ -975,12 +975,16 @@ def _dyn_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dp
 
 
 def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
-               settings, proj, work, obs, info, outcome, rewards, skip):
+               settings, proj, work, obs, info, outcome, rewards, skip, prev_info):
     """:func:`step_auto` over a batch (``work`` (B, W), one row per env; the other arguments
-    as :func:`_qs_rows`')."""
+    as :func:`_qs_rows`'). The vector env writes ``info`` and ``prev_info`` (B, NI), its
+    previous step's table, in turn; a quasistatic step leaves ``info[I_SADDLE]`` as the last
+    dynamic step left it, so each row stepped first takes it from ``prev_info`` (the rows
+    skipped were reset, their info zeroed)."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
+            info[b, I_SADDLE] = prev_info[b, I_SADDLE]
             outcome[b] = step_auto_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                          proj, work[b], obs[b], info[b])
             rewards[b] = info[b, I_REWARD]

@@ -24,13 +24,15 @@ it. Other keys of ``options`` (``alpha``, ...) apply to the reset rows only, for
 (the autoreset options stay those of the last full reset); ``seed`` reseeds the reset rows
 only (row ``i`` gets ``seed + i``). The returned ``info`` masks ``_<key>`` are ``mask``.
 
-Cost (the Python around the kernel, a few microseconds whatever ``B``): the observations and
-infos are written by the kernel into one of two buffers used in turn and returned without a
-copy (``obs`` is that buffer, ``info[key]`` read-only column views of the other one); a buffer
-is written again two steps later only if nothing outside the env still refers to it
-(``sys.getrefcount``), else a new one is taken, so a returned array never changes under its
-holder. The episode bookkeeping (time limit, flags, rewards of autoreset rows) is one
-compiled pass.
+Cost (the Python around the kernel, 3-12 us per step from 1 to 4096 rods: see
+``python -m benchmarks.env_batch --overhead``): the observations and infos are written by the
+kernel, and the rewards, flags and outcomes by one compiled bookkeeping pass, into one of two
+sets of output arrays used in turn (:class:`_Outputs`) and returned without a copy (``obs``,
+``rewards``, ``terminated``, ``truncated`` and ``info["outcome"]`` are those arrays,
+``info[key]`` read-only column views of the info table). A set is written again two steps
+later only if nothing outside the env still refers to any of its arrays (``sys.getrefcount``
+of each), else a new one is taken, so a returned array (or info dict) never changes under
+its holder; a loop that keeps only the last step's outputs allocates nothing per step.
 """
 
 from __future__ import annotations
@@ -57,13 +59,13 @@ __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "Track
 #: slower; the modal model breaks even near 16). Both loops run the same step kernel.
 _PARALLEL_FROM = 16
 
-#: The info column a step kernel may leave unwritten with a value that changes: ``saddle``
-#: (``model="auto"``'s quasistatic steps keep the last dynamic step's value). Each auto step
-#: copies it into the buffer it writes. The other columns a step may leave unwritten stay at
-#: the reset's 0 in both buffers (``saddle`` of the quasistatic model, ``dynamic_active``
-#: and ``model_switches`` of the quasistatic and modal ones: only ``model="auto"`` writes
-#: them, every step). ``tests/test_vector_infos.py`` compares every key with single envs.
-_STICKY_INFO_AUTO = (kernels.I_SADDLE,)
+# The info columns a step kernel may leave unwritten: ``saddle`` of ``model="auto"``'s
+# quasistatic steps (they keep the last dynamic step's value) is copied from the previous
+# step's table by the auto row loop (``envs._kernels._auto_rows``, its ``prev_info``) for
+# each row it steps; the others stay at the reset's 0 in both tables (``saddle`` of the
+# quasistatic model, ``dynamic_active`` and ``model_switches`` of the quasistatic and modal
+# ones: only ``model="auto"`` writes them, every step). ``tests/test_vector_infos.py``
+# compares every key with single envs.
 
 
 #: Action dtypes taken by the compiled copy (others go through ``check_action``).
@@ -245,7 +247,7 @@ class RodSleeveVectorEnv(VectorEnv):
         self._act_shape = (B, cfg.action_dim)
         self._max_steps = 0 if self.max_episode_steps is None else self.max_episode_steps
         parallel = B >= _PARALLEL_FROM
-        self._sticky = _STICKY_INFO_AUTO if cfg.adaptive else ()
+        self._adaptive = cfg.adaptive
         if cfg.adaptive:
             self._step_kernel = kernels.step_auto_batch if parallel else kernels.step_auto_rows
             self._model_args = (*self._margs, cfg.projection, self._work)
@@ -259,8 +261,7 @@ class RodSleeveVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ output buffers
     def _rotate(self, keep_all: bool):
         """Make the other slot current (a fresh one if its arrays are still held outside);
-        ``keep_all``: copy every row of the current one into it (partial reset), else only
-        the info columns a step may leave unwritten (:data:`_STICKY_INFO_AUTO`)."""
+        ``keep_all``: copy every row of the current one into it (partial reset)."""
         k = 1 - self._cur
         if self._bufs[k].held():
             self._bufs[k] = _Outputs(self.num_envs, self._all_rows)
@@ -269,9 +270,6 @@ class RodSleeveVectorEnv(VectorEnv):
         if keep_all:
             obs[:] = self._obs
             info[:] = self._info
-        else:
-            for col in self._sticky:
-                info[:, col] = self._info[:, col]
         self._cur = k
         self._out = out
         self._obs, self._info = obs, info
@@ -415,9 +413,14 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
         out = self._out
-        self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
-                          *self._model_args, self._obs, self._info, self._outcome, out.rewards,
-                          ar)
+        if self._adaptive:  # with the previous step's info table (the sticky saddle column)
+            self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
+                              *self._model_args, self._obs, self._info, self._outcome,
+                              out.rewards, ar, self._bufs[1 - self._cur].info)
+        else:
+            self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
+                              *self._model_args, self._obs, self._info, self._outcome,
+                              out.rewards, ar)
         if self._noisy:
             for i in np.flatnonzero(~ar):
                 self._add_noise(i)

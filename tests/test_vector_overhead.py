@@ -169,7 +169,12 @@ def test_outputs_are_reused_when_nobody_holds_them():
         for k, v in (("obs", o), ("rewards", r), ("terminated", te), ("truncated", tr),
                      ("outcome", info["outcome"]), ("t", info["t"])):
             ids[k].add(id(v))
-    assert all(len(s) == 2 for s in ids.values()), {k: len(s) for k, s in ids.items()}
+    sets = vec.unwrapped._bufs  # the env's two sets: every returned array is one of theirs
+    own = dict(obs={id(b.obs) for b in sets}, rewards={id(b.rewards) for b in sets},
+               terminated={id(b.terminated) for b in sets},
+               truncated={id(b.truncated) for b in sets}, outcome={id(b.outcome) for b in sets},
+               t={id(b.views["t"]) for b in sets})
+    assert ids == own and all(len(s) == 2 for s in own.values())
 
 
 def _singles_step(singles, done, acts):
