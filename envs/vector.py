@@ -24,8 +24,9 @@ it. Other keys of ``options`` (``alpha``, ...) apply to the reset rows only, for
 (the autoreset options stay those of the last full reset); ``seed`` reseeds the reset rows
 only (row ``i`` gets ``seed + i``). The returned ``info`` masks ``_<key>`` are ``mask``.
 
-Cost (the Python around the kernel, 3-12 us per step from 1 to 4096 rods: see
-``python -m benchmarks.env_batch --overhead``): the observations and infos are written by the
+Cost (the Python around the kernel: about 4 us per step for one rod, 12-14 us for 4096 on
+the 2 shared cores; ``python -m benchmarks.env_batch --overhead``, docs/envs.md): the
+observations and infos are written by the
 kernel, and the rewards, flags and outcomes by one compiled bookkeeping pass, into one of two
 sets of output arrays used in turn (:class:`_Outputs`) and returned without a copy (``obs``,
 ``rewards``, ``terminated``, ``truncated`` and ``info["outcome"]`` are those arrays,
