@@ -24,7 +24,7 @@ it. Other keys of ``options`` (``alpha``, ...) apply to the reset rows only, for
 (the autoreset options stay those of the last full reset); ``seed`` reseeds the reset rows
 only (row ``i`` gets ``seed + i``). The returned ``info`` masks ``_<key>`` are ``mask``.
 
-Cost (the Python around the kernel: about 4 us per step for one rod, 12-14 us for 4096 on
+Cost (the Python around the kernel: about 4 us per step for one rod, 11-14 us for 4096 on
 the 2 shared cores; ``python -m benchmarks.env_batch --overhead``, docs/envs.md): the
 observations and infos are written by the
 kernel, and the rewards, flags and outcomes by one compiled bookkeeping pass, into one of two
