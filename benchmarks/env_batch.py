@@ -128,10 +128,12 @@ def _noop(*args):
 def python_overhead_us(model: str, B: int, rounds: int = 5, n: int = 300) -> float:
     """The Python around the kernel per vector step [us]: ``vec.step`` with the env's compiled
     step kernel replaced by a Python no-op (everything else as in a real step: action check,
-    buffer turn, bookkeeping pass, info dict; the no-op's call is included; the step
-    kernel's own copy of each row's reward into the returned array, one store per row while
-    the row is in cache, is not), best of ``rounds`` runs of ``n`` steps. Measured directly,
-    not as a difference of two noisy times; nothing resets (the state does not move)."""
+    buffer turn, bookkeeping pass, info dict; the no-op's call is included; what the step
+    kernel's row loop does besides the physics is not: the copy of each row's reward into
+    the returned array, and for ``auto`` of the row's ``saddle`` from the previous info
+    table, while the row is in cache), best of ``rounds`` runs of ``n`` steps. Measured
+    directly, not as a difference of two noisy times; nothing resets (the state does not
+    move)."""
     vec = _make(model, B).unwrapped
     vec.reset(seed=0)
     vec._step_kernel = _noop
