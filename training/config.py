@@ -85,6 +85,9 @@ SPECIAL_KEYS = {
     "(zoo: env_wrapper training.wrappers.ActionDelay)",
     "observation_noise": "std [lbar] of the noise on the measured positions l_in, u1, u2 "
     "(zoo: env_wrapper training.wrappers.ObservationNoise)",
+    "warm_start": "behaviour cloning of an optimized open-loop schedule before training "
+    "(training.warmstart): true, or a dict (schedule: optimize | path, knots, population, "
+    "iterations, demo_steps, epochs, ...)",
 }
 
 #: rl-zoo3 keys the project translates (:func:`_from_zoo`).
@@ -369,6 +372,13 @@ def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
 
         try:
             check_noise(cfg["observation_noise"])
+        except ValueError as exc:
+            raise ValueError(f"{where}, {env_id}: {exc}") from None
+    if "warm_start" in cfg:
+        from .warmstart import check_warm_start
+
+        try:
+            check_warm_start(cfg["warm_start"])
         except ValueError as exc:
             raise ValueError(f"{where}, {env_id}: {exc}") from None
     sched = cfg.get("learning_rate_schedule", "constant")

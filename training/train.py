@@ -274,6 +274,7 @@ def _train(args: TrainArgs) -> TrainResult:
 
     from .config import SPECIAL_KEYS, algo_class, check_env_id
     from .factory import make_vec_env, normalize_kwargs, run_name, seed_everything
+    from .warmstart import check_warm_start
 
     check_env_id(args.env_id)
     cfg = resolve_run_config(args)
@@ -335,6 +336,13 @@ def _train(args: TrainArgs) -> TrainResult:
         **algo_kwargs,
     )
     model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+    warm = check_warm_start(cfg.get("warm_start"))
+    if warm:
+        from .warmstart import warm_start
+
+        report = warm_start(model, venv, warm, args.env_id, args.seed)
+        with open(run_dir / "warm_start.json", "w", encoding="utf-8") as fh:
+            fh.write(dumps(report, indent=1))
     callbacks = _callbacks(run_dir, cfg, args, venv, args.env_id, n_envs, total)
     t0 = time.perf_counter()
     model.learn(total_timesteps=total, callback=callbacks, progress_bar=False)
