@@ -213,3 +213,19 @@ def test_optimum_file_joins_the_baselines_on_the_same_episodes(tiny_run, tmp_pat
     bad.write_text("{}")
     with pytest.raises(ValueError, match="optimize"):
         evaluate_run(tiny_run, episodes=1, baselines=False, write=False, optimum=str(bad))
+
+
+def test_measure_shipped_adds_the_default_model_for_a_fixed_substep_config():
+    """The shipped Restabilize policy was trained at ``time_tol`` 0 (fixed substeps): the
+    measurement adds the env's default model (modal at its default ``time_tol``) at delay 0
+    and 1, whose episodes differ from the training model's (another time stepping)."""
+    from training.measure_shipped import DEFAULT_MODEL, measure
+    from training.policies import load_shipped_policy
+
+    pol = load_shipped_policy("RodSleeve/Restabilize-v0")
+    assert pol.meta["config"]["env_kwargs"]["time_tol"] == 0.0
+    rows = measure("restabilize", 2, 0, 40000, progress=lambda line: None)
+    keys = [(r["model"], r["action_delay"], r["noise_lbar"]) for r in rows]
+    assert keys == [("modal", 0, 0.0), ("modal", 1, 0.0), ("modal", 0, 0.01),
+                    (DEFAULT_MODEL, 0, 0.0), (DEFAULT_MODEL, 1, 0.0)]
+    assert all(r["success_rate"] == 1.0 for r in rows)

@@ -7,7 +7,9 @@ drawn in 19..21 deg for the whole episode, damping 0.04..0.06) on the fresh epis
 seed + 1, ...`` under five conditions: its training model with action delay 0 and 1 control
 step and with 0.01 lbar of position noise (the envs' own ``action_delay`` and
 ``observation_noise`` options, :func:`training.wrappers.with_env_delay_noise`), and
-``model="reference"`` with delay 0 and 1 on the first ``--reference-episodes``. Restabilize
+``model="reference"`` with delay 0 and 1 on the first ``--reference-episodes``; a config
+that trains with its own ``time_tol`` (the robust ones: 0, fixed substeps) also gets the
+env's default model (modal at the default ``time_tol``) with delay 0 and 1. Restabilize
 rows on the training model also give success and mean time by drawn tilt (0.5 deg bins).
 One JSON object per condition is printed (``--out FILE``: also written as a list).
 """
@@ -25,6 +27,9 @@ import numpy as np
 __all__ = ["measure", "main"]
 
 TASKS = ("restabilize", "tilt", "track")
+#: The row label of the env's default model (modal at its default ``time_tol``), measured
+#: besides the training model when a config trains on another time stepping (``time_tol``).
+DEFAULT_MODEL = "modal (default)"
 
 
 def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
@@ -66,13 +71,17 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     own = str(kw0.pop("model", "modal"))
     conds = [(own, 0, 0.0, episodes), (own, 1, 0.0, episodes), (own, 0, 0.01, episodes),
              ("reference", 0, 0.0, reference_episodes), ("reference", 1, 0.0, reference_episodes)]
+    if own == "modal" and "time_tol" in kw0:  # trained off the env's default time stepping
+        conds[3:3] = [(DEFAULT_MODEL, 0, 0.0, episodes), (DEFAULT_MODEL, 1, 0.0, episodes)]
     rows = []
     for model, delay, noise, n in conds:
         if n <= 0:
             continue
         seeds = list(range(seed, seed + n))
         t0 = time.perf_counter()
-        batch = rollout(env_id, {**kw0, "model": model}, opts, lambda v: pol, seeds,
+        kw = ({k: v for k, v in kw0.items() if k != "time_tol"} | {"model": "modal"}
+              if model == DEFAULT_MODEL else {**kw0, "model": model})
+        batch = rollout(env_id, kw, opts, lambda v: pol, seeds,
                         action_delay=delay, observation_noise=noise)
         st = stats_of(batch, "agent", "agent", task, {}).to_dict()
         row = dict(task=task, model=model, action_delay=delay, noise_lbar=noise, seed=seed,
