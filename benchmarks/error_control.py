@@ -4,15 +4,19 @@
 
 Prints, for each hard scene kind, the exit/tip error [lbar] against the converged route
 (``simulate(method="converged")``: the same Gauss integrator at tol 1e-7, N = 12) and the cost
-(microseconds of integration per 0.05 T0 env step, one core) of:
+(microseconds per 0.05 T0 env step, one core: of integration, the result's ``wall_time``, and
+of CPU for the whole ``simulate`` call, ``time.process_time``, which adds the Python around
+the kernel, about 50 us per env step here) of:
 - the new defaults (``simulate(...)``: tol 1e-3, N chosen by the modal estimate; the cost
   includes every run of the N selection),
 - tol 1e-2 and 1e-4 (N chosen the same way),
 - the old fixed defaults (N = 3 and N = 4, substeps h <= 0.3 L^2).
+Per scene it marks whether the default lies on the Pareto front of these rows (no row both
+cheaper and more accurate, :func:`pareto_check`) and names the rows that dominate it if not.
 Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 (the
 env default) and 6, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
 and, in the same run, at the old fixed substeps, with the work per env step. Timings: best of
-3 repeats (5 for the standard scene).
+3 repeats (5 for the standard scene; wall time there, of the kernel alone).
 """
 
 from __future__ import annotations
@@ -43,12 +47,17 @@ def _gap(a, b):
 
 
 def _best(fn, repeats):
-    best = None
+    """Over ``repeats`` calls of ``fn``: the least integration time (``wall_time`` of the
+    result: every run of an N selection) and the least CPU time of the whole call
+    (``time.process_time``: integration plus the Python around it) [s], and the run."""
+    best, wall, cpu = None, float("inf"), float("inf")
     for _ in range(repeats):
+        t0 = time.process_time()
         r = fn()
-        if best is None or r.wall_time < best.wall_time:
-            best = r
-    return best
+        cpu = min(cpu, time.process_time() - t0)
+        if r.wall_time < wall:
+            best, wall = r, r.wall_time
+    return best, wall, cpu
 
 
 def scene_table(repeats=3):
@@ -59,15 +68,42 @@ def scene_table(repeats=3):
         kw = dict(p=ramp(pf, tr), t_end=T, dt=0.05, breakpoints=(tr,) if tr else ())
         ref = simulate(q, a, lh, c, method="converged", **kw)
         kw.pop("breakpoints")
-        runs = [("default tol 1e-3", dict())]
+        runs = [(DEFAULT_LABEL, dict())]
         runs += [(f"tol {t:g}", dict(tol=t)) for t in (1e-2, 1e-4)]
         runs += [(f"old fixed N={N} s=0.3", dict(n_modes=N, settings={"substep_scale": 0.3}))
                  for N in (3, 4)]
         for label, extra in runs:
-            r = _best(lambda: simulate(q, a, lh, c, **kw, **extra), repeats)
-            rows.append((name, label, r.n_modes, _gap(r, ref), r.wall_time / max(r.steps, 1) * 1e6,
-                         r.substeps / max(r.steps, 1)))
+            r, wall, cpu = _best(lambda: simulate(q, a, lh, c, **kw, **extra), repeats)
+            n = max(r.steps, 1)
+            rows.append((name, label, r.n_modes, _gap(r, ref), wall / n * 1e6,
+                         r.substeps / n, cpu / n * 1e6))
     return rows
+
+
+#: Errors are compared at this relative resolution in the Pareto check: a row is "more
+#: accurate" than the default only if its error is below ``(1 - ERROR_RESOLUTION)`` times the
+#: default's. The errors are deterministic, but two runs that differ only in Newton's tolerance
+#: (the same N, the same substeps: tol 1e-2 and 1e-3 where the time error is set by the
+#: largest substep, not by tol) differ by 0.1-1 % in error; such a row is a tie, not a better
+#: point of the front.
+ERROR_RESOLUTION = 0.1
+DEFAULT_LABEL = "default tol 1e-3"
+
+
+def pareto_check(rows, resolution=ERROR_RESOLUTION, cost=4):
+    """Per scene: ``(scene, on_front, dominating)`` with ``dominating`` the rows ``(label,
+    error, cost)`` that are both cheaper (cost strictly lower) and more accurate (error below
+    ``(1 - resolution)`` times the default's) than the default row. ``rows`` as
+    :func:`scene_table`: ``(scene, label, N, error, cost, ...)``; ``cost``: the index of the
+    cost in a row (any measure of work: us per env step, Newton sweeps)."""
+    out = []
+    for scene in dict.fromkeys(r[0] for r in rows):
+        mine = [r for r in rows if r[0] == scene]
+        d = next(r for r in mine if r[1] == DEFAULT_LABEL)
+        dom = [(r[1], r[3], r[cost]) for r in mine if r is not d
+               and r[cost] < d[cost] and r[3] < (1.0 - resolution) * d[3]]
+        out.append((scene, not dom, dom))
+    return out
 
 
 def standard_scene_speed(repeats=5):
@@ -113,9 +149,24 @@ def main(argv=None):
         print(f"  {label:30s} {sps:10.0f} env steps/s   {subs:5.2f} substeps  {rej:4.2f} rejected"
               f"  {newton:5.1f} sweeps  {jac:4.2f} builds")
     print("\nscene                          run                     N   error[lbar]  us/step  "
-          "substeps/step")
-    for name, label, N, err, us, subs in scene_table(reps):
-        print(f"{name:30s} {label:22s} {N:3d}   {err:9.2e}  {us:8.1f}  {subs:8.1f}")
+          "substeps/step  CPU us/step")
+    rows = scene_table(reps)
+    for name, label, N, err, us, subs, cpu in rows:
+        print(f"{name:30s} {label:22s} {N:3d}   {err:9.2e}  {us:8.1f}  {subs:8.1f}  {cpu:11.1f}")
+    print(f"\nPareto front (a row dominates the default if it is cheaper and its error is "
+          f"below {1 - ERROR_RESOLUTION:g}x the default's):")
+    for cost, what in ((4, "integration us/step"), (6, "CPU us/step of the call")):
+        print(f" cost = {what}:")
+        strict = {s: dom for s, _, dom in pareto_check(rows, 0.0, cost)}
+        for name, on_front, dom in pareto_check(rows, cost=cost):
+            line = f"  {name:30s} " + (
+                "default on the front" if on_front else "default DOMINATED by "
+                + "; ".join(f"{lb} ({e:.2e} lbar, {c:.1f} us)" for lb, e, c in dom))
+            ties = [t for t in strict[name] if t not in dom]
+            if ties:
+                line += " (cheaper with an error within the resolution: " + "; ".join(
+                    f"{lb} ({e:.3e} lbar, {c:.1f} us)" for lb, e, c in ties) + ")"
+            print(line)
 
 
 if __name__ == "__main__":

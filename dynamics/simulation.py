@@ -65,8 +65,22 @@ DEFAULT_TOL = 1e-3
 MODES_START = 4
 MODES_STEP = 2
 MODES_MAX = 12
-#: The modal error may use this fraction of ``tol`` (the rest is left to time stepping).
+#: The modal selection's split of ``tol`` between space and time: the run at ``N`` is accepted
+#: when ``gap(N - 2, N) <= max(MODAL_SHARE tol, tol - TIME_ERROR_FACTOR time_error_estimate)``,
+#: i.e. the modal error may use at least half of ``tol`` and whatever the run's measured time
+#: error leaves. The time part is the run's sum of local step-doubling estimates times
+#: ``TIME_ERROR_FACTOR``: the global time error of the runs, measured against
+#: ``method="converged"`` at the same N = 12 on the five scenes of ``benchmarks.error_control``,
+#: is 1.4-3.3x that sum at tol 1e-3 (0.5-4.1x at 1e-2 and 1e-4; the local errors propagate).
+#: The space part, the difference to ``N - 2``, is an upper estimate of the run's modal error
+#: where the modes converge monotonically: 1.7-110x over it on those scenes (the modes converge
+#: by 8-110x from N = 4 to 6, by 1.8-3 per two modes beyond on step loads). The floor
+#: ``MODAL_SHARE tol`` keeps the rule from chasing N where the time error, which no N reduces,
+#: fills the budget (long runs). The rule before (gap <= 0.5 tol whatever the time error) ran
+#: N + 2 on scenes whose time error is small: on the ramp at 0.98 alpha_max N = 8 where N = 6
+#: is within 7e-6 lbar of its modal limit (gap 8.2e-4, time estimate 2e-5 at tol 1e-3).
 MODAL_SHARE = 0.5
+TIME_ERROR_FACTOR = 3.0
 #: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.
 CONVERGED_TOL = 1e-7
 CONVERGED_MODES = 12
@@ -127,7 +141,8 @@ class SimulationResult:
     modal_error_estimate : float
         Largest difference of the exit and tip positions [lbar] between the run at the chosen
         ``N`` and at ``N - 2`` (the a posteriori estimate of the modal truncation error that
-        chose ``N``; NaN when ``N`` was given).
+        chose ``N``: an upper estimate of this run's modal error where the modes converge
+        monotonically, which it is on the scenes tested; NaN when ``N`` was given).
     modes_tried : tuple of int
         The ``N`` run by the modal selection.
     max_substeps_per_step, rejected_pairs : int
@@ -279,9 +294,12 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
         (``method="reference"``) [T0], > 0.
     n_modes : int, optional
         ``N`` in [1, 64]. Default (``method="env"``): chosen by the modal error estimate
-        (``N = 4, 6, ...`` until the exit and tip positions at ``N`` and ``N + 2`` differ by at
-        most ``MODAL_SHARE tol`` over the run, ``N <= 12``; the run at the larger ``N`` is
-        returned), or 3 with fixed substeps (``tol=None``); 12 for the reference routes.
+        (``N = 4, 6, ...`` until the largest difference ``g`` of the exit and tip positions
+        at ``N - 2`` and ``N`` over the run is at most ``max(MODAL_SHARE tol, tol -
+        TIME_ERROR_FACTOR time_error_estimate)``: half of ``tol``, or what the run's
+        measured time error leaves; ``N <= 12``; the run at ``N`` is returned, with ``g`` as
+        its ``modal_error_estimate``), or 3 with fixed substeps (``tol=None``); 12 for the
+        reference routes.
     method : {"env", "converged", "reference"}
         ``"env"``: the environments' Gauss integrator (error-controlled by default);
         ``"converged"``: the same integrator at ``tol = 1e-7`` and ``N = 12`` (the affordable
@@ -365,7 +383,8 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
             wall += high.wall_time
             tried.append(N)
             est = _position_gap(low, high)
-            if est <= MODAL_SHARE * tol or N + MODES_STEP > MODES_MAX:
+            budget = max(MODAL_SHARE * tol, tol - TIME_ERROR_FACTOR * high.time_error_estimate)
+            if est <= budget or N + MODES_STEP > MODES_MAX:
                 break
             low = high
         # wall_time: all the runs of the selection
@@ -396,10 +415,12 @@ def _replace(res, **kw):
 
 def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
     """Largest difference of the exit and tip positions [lbar] of two runs on the same output
-    grid (over their common times)."""
+    grid (over their common times). An event's last row (the state at the event time, inside
+    the last env step at a time that depends on the substeps) is left out: comparing two such
+    rows compares the moving rod at two different times."""
     k = min(a.t.size, b.t.size)
-    if a.t.size != b.t.size:      # an event ended one run earlier: compare the common part
-        k -= 1
+    if a.t.size != b.t.size or a.status != _S.OK or b.status != _S.OK:
+        k -= 1                    # an event ended a run: compare the common env steps
     if k <= 0:
         return float("inf")
     du = np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k])

@@ -134,7 +134,9 @@ def test_simulate_defaults_choose_n_and_report_estimates():
     r = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5)
     assert r.tol == 1e-3 and r.modes_tried[0] == sim.MODES_START
     assert r.n_modes == r.modes_tried[-1]
-    assert r.modal_error_estimate <= sim.MODAL_SHARE * r.tol
+    assert r.n_modes < sim.MODES_MAX     # the budget was met (not the largest N)
+    assert r.modal_error_estimate <= max(sim.MODAL_SHARE * r.tol,
+                                         r.tol - sim.TIME_ERROR_FACTOR * r.time_error_estimate)
     assert 0.0 <= r.time_error_estimate < r.tol
     fixed = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5,
                          settings={"substep_scale": 0.3})
