@@ -11,8 +11,9 @@ the kernel, about 50 us per env step here) of:
   includes every run of the N selection),
 - tol 1e-2 and 1e-4 (N chosen the same way),
 - the old fixed defaults (N = 3 and N = 4, substeps h <= 0.3 L^2).
-Per scene it marks whether the default lies on the Pareto front of these rows (no row both
-cheaper and more accurate, :func:`pareto_check`) and names the rows that dominate it if not.
+Per scene it marks whether the default lies on the Pareto front of these rows (no row clearly
+cheaper and at least as accurate, :func:`pareto_check`), names the rows that dominate it if
+not, and the ties (cheaper within the timing resolution, as accurate).
 Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 (the
 env default) and 6, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
 and, in the same run, at the old fixed substeps, with the work per env step. Timings: best of
@@ -80,20 +81,25 @@ def scene_table(repeats=3):
     return rows
 
 
-#: Errors are compared at this relative resolution in the Pareto check: a row is "more
-#: accurate" than the default only if its error is below ``(1 - ERROR_RESOLUTION)`` times the
-#: default's. The errors are deterministic, but two runs that differ only in Newton's tolerance
-#: (the same N, the same substeps: tol 1e-2 and 1e-3 where the time error is set by the
-#: largest substep, not by tol) differ by 0.1-1 % in error; such a row is a tie, not a better
-#: point of the front.
+#: Resolutions of the Pareto check. A row dominates the default if it is clearly cheaper (its
+#: cost below ``1 - COST_RESOLUTION`` times the default's) and not clearly less accurate (its
+#: error below ``1 + ERROR_RESOLUTION`` times the default's): a cheaper row with the same
+#: error counts against the default (the ramp at 0.98 alpha_max before 2026-12-17: tol 1e-2
+#: gave the default's error at a quarter of its cost). Best-of-3 CPU times of one row differ
+#: by 5-20 % between runs on the shared machine, so costs within 20 % are a tie; the errors
+#: are deterministic, and two runs that differ only in Newton's tolerance (the same N and
+#: substeps: tol 1e-2 and 1e-3 where the largest substep, not tol, sets the time error)
+#: differ by 0.1-1 % in error and 4 % in Newton sweeps.
 ERROR_RESOLUTION = 0.1
+COST_RESOLUTION = 0.2
 DEFAULT_LABEL = "default tol 1e-3"
 
 
-def pareto_check(rows, resolution=ERROR_RESOLUTION, cost=4):
+def pareto_check(rows, error_resolution=ERROR_RESOLUTION, cost_resolution=COST_RESOLUTION,
+                 cost=4):
     """Per scene: ``(scene, on_front, dominating)`` with ``dominating`` the rows ``(label,
-    error, cost)`` that are both cheaper (cost strictly lower) and more accurate (error below
-    ``(1 - resolution)`` times the default's) than the default row. ``rows`` as
+    error, cost)`` that are cheaper than ``1 - cost_resolution`` times the default row's cost
+    with an error below ``1 + error_resolution`` times the default's. ``rows`` as
     :func:`scene_table`: ``(scene, label, N, error, cost, ...)``; ``cost``: the index of the
     cost in a row (any measure of work: us per env step, Newton sweeps)."""
     out = []
@@ -101,7 +107,8 @@ def pareto_check(rows, resolution=ERROR_RESOLUTION, cost=4):
         mine = [r for r in rows if r[0] == scene]
         d = next(r for r in mine if r[1] == DEFAULT_LABEL)
         dom = [(r[1], r[3], r[cost]) for r in mine if r is not d
-               and r[cost] < d[cost] and r[3] < (1.0 - resolution) * d[3]]
+               and r[cost] < (1.0 - cost_resolution) * d[cost]
+               and r[3] < (1.0 + error_resolution) * d[3]]
         out.append((scene, not dom, dom))
     return out
 
@@ -153,19 +160,20 @@ def main(argv=None):
     rows = scene_table(reps)
     for name, label, N, err, us, subs, cpu in rows:
         print(f"{name:30s} {label:22s} {N:3d}   {err:9.2e}  {us:8.1f}  {subs:8.1f}  {cpu:11.1f}")
-    print(f"\nPareto front (a row dominates the default if it is cheaper and its error is "
-          f"below {1 - ERROR_RESOLUTION:g}x the default's):")
+    print(f"\nPareto front (a row dominates the default if its cost is below "
+          f"{1 - COST_RESOLUTION:g}x and its error below {1 + ERROR_RESOLUTION:g}x the "
+          "default's; ties: cheaper rows, by any amount, with an error below that bound):")
     for cost, what in ((4, "integration us/step"), (6, "CPU us/step of the call")):
         print(f" cost = {what}:")
-        strict = {s: dom for s, _, dom in pareto_check(rows, 0.0, cost)}
+        ties = {s: dom for s, _, dom in pareto_check(rows, cost_resolution=0.0, cost=cost)}
         for name, on_front, dom in pareto_check(rows, cost=cost):
             line = f"  {name:30s} " + (
                 "default on the front" if on_front else "default DOMINATED by "
                 + "; ".join(f"{lb} ({e:.2e} lbar, {c:.1f} us)" for lb, e, c in dom))
-            ties = [t for t in strict[name] if t not in dom]
-            if ties:
-                line += " (cheaper with an error within the resolution: " + "; ".join(
-                    f"{lb} ({e:.3e} lbar, {c:.1f} us)" for lb, e, c in ties) + ")"
+            tie = [t for t in ties[name] if t not in dom]
+            if tie:
+                line += " (tie: " + "; ".join(f"{lb} ({e:.3e} lbar, {c:.1f} us)"
+                                              for lb, e, c in tie) + ")"
             print(line)
 
 

@@ -73,12 +73,15 @@ MODES_MAX = 12
 #: ``method="converged"`` at the same N = 12 on the five scenes of ``benchmarks.error_control``,
 #: is 1.4-3.3x that sum at tol 1e-3 (0.5-4.1x at 1e-2 and 1e-4; the local errors propagate).
 #: The space part, the difference to ``N - 2``, is an upper estimate of the run's modal error
-#: where the modes converge monotonically: 1.7-110x over it on those scenes (the modes converge
-#: by 8-110x from N = 4 to 6, by 1.8-3 per two modes beyond on step loads). The floor
-#: ``MODAL_SHARE tol`` keeps the rule from chasing N where the time error, which no N reduces,
-#: fills the budget (long runs). The rule before (gap <= 0.5 tol whatever the time error) ran
-#: N + 2 on scenes whose time error is small: on the ramp at 0.98 alpha_max N = 8 where N = 6
-#: is within 7e-6 lbar of its modal limit (gap 8.2e-4, time estimate 2e-5 at tol 1e-3).
+#: where the modes converge monotonically: 1.7-110x over it on those scenes (N at tol 1e-6
+#: against the converged route; the modes converge by 7-110x from N = 4 to 6, by only
+#: 1.8-2.7x per two modes beyond 6 on the step loads and the ejection, so a geometric
+#: extrapolation of the measured rate, ``g(N)^2 / (g(N - 2) - g(N))`` with ``g(N)`` the gap
+#: of N - 2 and N, underestimates the modal error of N = 8 there by 3-5x and is not used).
+#: The floor ``MODAL_SHARE tol`` keeps the rule from chasing N where the time error, which no
+#: N reduces, fills the budget (long runs). The rule before (gap <= 0.5 tol whatever the time
+#: error) ran N + 2 on scenes whose time error is small: on the ramp at 0.98 alpha_max N = 8
+#: where the modal error of N = 6 is 7e-6 lbar (gap 8.2e-4, time estimate 2e-5 at tol 1e-3).
 MODAL_SHARE = 0.5
 TIME_ERROR_FACTOR = 3.0
 #: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.

@@ -1,13 +1,14 @@
 """The default ``simulate(...)`` on the speed-vs-error front of benchmarks/error_control.py
 (issue 11): on the ramp at 0.98 alpha_max and on the ejecting scene, no row of that table is
-both cheaper and more accurate than the default; the chosen N's ``modal_error_estimate`` is
-an upper estimate of that run's modal error; the N-selected rows keep error <= 3 tol.
+clearly cheaper and at least as accurate as the default (:func:`pareto_check`, its stated
+resolutions); the chosen N's ``modal_error_estimate`` is an upper estimate of that run's
+modal error; the N-selected rows keep error <= 3 tol. With the N selection before 2026-12-17
+(gap <= 0.5 tol) the alpha_max case fails: tol 1e-2 gives the same error at half the work.
 
 Cost here is deterministic (no timed test): Newton sweeps times ``(N + 1)^2`` (the work of one
-sweep grows with the modes; the verdicts below are the same with the exponent 0 or 3). The
-default's cost is that of every run of its N selection (the lower N are rerun at fixed N:
-the same runs, bit for bit); each other row is given only the cost of its final run, a lower
-bound, so a row that dominates with that bound would dominate with its full cost too.
+sweep grows with the modes; the verdicts below are the same with the exponent 0 or 3),
+summed over every run of a row's N selection (the lower N are rerun at fixed N: the same
+runs, bit for bit, as checked on the default's final one).
 """
 
 from __future__ import annotations
@@ -26,35 +27,44 @@ def _work(r):
     return r.newton_sweeps * (r.n_modes + 1) ** 2
 
 
+def _selection_work(args, kw, res, tol, check=False):
+    """Work of every run of the N selection that returned ``res`` (each N rerun at fixed N;
+    ``check``: rerun the final N too and check it is the same run)."""
+    if check:
+        again = simulate(*args, n_modes=res.n_modes, tol=tol, **kw)
+        assert np.array_equal(again.state, res.state)
+    return _work(res) + sum(_work(simulate(*args, n_modes=N, tol=tol, **kw))
+                            for N in res.modes_tried[:-1])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ramp_0.98_alpha_max_lhat2", "ejecting"])
 def test_default_is_on_the_pareto_front(name):
     q, a, lh, c, (pf, tr), T = _SCENES[name]
+    args = (q, a, lh, c)
     kw = dict(p=ramp(pf, tr), t_end=T, dt=0.05)
-    ref = simulate(q, a, lh, c, method="converged", **kw)
-    default = simulate(q, a, lh, c, **kw)
-    lower = [simulate(q, a, lh, c, n_modes=N, tol=DEFAULT_TOL, **kw)
-             for N in default.modes_tried[:-1]]
-    again = simulate(q, a, lh, c, n_modes=default.n_modes, tol=DEFAULT_TOL, **kw)
-    assert np.array_equal(again.state, default.state)        # the rerun is the same run
+    ref = simulate(*args, method="converged", **kw)
+    default = simulate(*args, **kw)
     rows = [(name, DEFAULT_LABEL, default.n_modes, _gap(default, ref),
-             _work(default) + sum(_work(r) for r in lower), 0.0)]
+             _selection_work(args, kw, default, DEFAULT_TOL, check=True), 0.0)]
     for label, extra in [("tol 0.01", dict(tol=1e-2)), ("tol 0.0001", dict(tol=1e-4)),
                          ("old fixed N=3", dict(n_modes=3, settings={"substep_scale": 0.3})),
                          ("old fixed N=4", dict(n_modes=4, settings={"substep_scale": 0.3}))]:
-        r = simulate(q, a, lh, c, **kw, **extra)
+        r = simulate(*args, **kw, **extra)
         assert r.status == ref.status, label
         err = _gap(r, ref)
+        work = _work(r)
         if "tol" in extra:        # tolerance proportionality with N chosen
             assert err <= ERRCTL_PROPORTIONALITY * extra["tol"], (label, err)
-        rows.append((name, label, r.n_modes, err, _work(r), 0.0))
+            work = _selection_work(args, kw, r, extra["tol"])
+        rows.append((name, label, r.n_modes, err, work, 0.0))
     (_, on_front, dominating), = pareto_check(rows)
     assert default.status == ref.status
     assert rows[0][3] <= DEFAULT_TOL, rows[0]
     assert on_front, (rows, dominating)
     # the estimate that chose N bounds the returned run's modal error: N at a converged time
     # step (tol 1e-7) against the converged route (N = 12, tol 1e-7)
-    modal = simulate(q, a, lh, c, n_modes=default.n_modes, tol=1e-7, **kw)
+    modal = simulate(*args, n_modes=default.n_modes, tol=1e-7, **kw)
     true_modal = _gap(modal, ref)
     assert true_modal <= default.modal_error_estimate, (true_modal,
                                                        default.modal_error_estimate)
