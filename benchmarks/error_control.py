@@ -17,7 +17,8 @@ not, and the ties (cheaper within the timing resolution, as accurate).
 Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 (the
 env default) and 6, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
 and, in the same run, at the old fixed substeps, with the work per env step. Timings: best of
-3 repeats (5 for the standard scene; wall time there, of the kernel alone).
+3 repeats, more for cheap rows (until 0.5 s of CPU, at most 30); 5 for the standard scene
+(wall time there, of the kernel alone).
 """
 
 from __future__ import annotations
@@ -47,15 +48,23 @@ def _gap(a, b):
                      np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k]).max()))
 
 
+#: cheap rows are repeated until their calls have taken this much CPU time [s] (at most
+#: ``MAX_REPEATS`` calls): a best of 3 of a 10 ms call is at the mercy of the machine's load.
+MIN_TOTAL_CPU = 0.5
+MAX_REPEATS = 30
+
+
 def _best(fn, repeats):
-    """Over ``repeats`` calls of ``fn``: the least integration time (``wall_time`` of the
-    result: every run of an N selection) and the least CPU time of the whole call
-    (``time.process_time``: integration plus the Python around it) [s], and the run."""
-    best, wall, cpu = None, float("inf"), float("inf")
-    for _ in range(repeats):
+    """Over ``repeats`` calls of ``fn`` (more, up to ``MAX_REPEATS``, until they have taken
+    ``MIN_TOTAL_CPU``): the least integration time (``wall_time`` of the result: every run of
+    an N selection) and the least CPU time of the whole call (``time.process_time``:
+    integration plus the Python around it) [s], and the run."""
+    best, wall, cpu, total, n = None, float("inf"), float("inf"), 0.0, 0
+    while n < repeats or (total < MIN_TOTAL_CPU and n < MAX_REPEATS):
         t0 = time.process_time()
         r = fn()
-        cpu = min(cpu, time.process_time() - t0)
+        c = time.process_time() - t0
+        cpu, total, n = min(cpu, c), total + c, n + 1
         if r.wall_time < wall:
             best, wall = r, r.wall_time
     return best, wall, cpu
