@@ -6,7 +6,7 @@ Prints, for each hard scene kind, the exit/tip error [lbar] against the converge
 (``simulate(method="converged")``: the same Gauss integrator at tol 1e-7, N = 12) and the cost
 (microseconds per 0.05 T0 env step, one core: of integration, the result's ``wall_time``, and
 of CPU for the whole ``simulate`` call, ``time.process_time``, which adds the Python around
-the kernel, about 50 us per env step here) of:
+the kernel, 25-50 us per env step and run here) of:
 - the new defaults (``simulate(...)``: tol 1e-3, N chosen by the modal estimate; the cost
   includes every run of the N selection),
 - tol 1e-2 and 1e-4 (N chosen the same way),
@@ -94,11 +94,12 @@ def scene_table(repeats=3):
 #: cost below ``1 - COST_RESOLUTION`` times the default's) and not clearly less accurate (its
 #: error below ``1 + ERROR_RESOLUTION`` times the default's): a cheaper row with the same
 #: error counts against the default (the ramp at 0.98 alpha_max before 2026-12-17: tol 1e-2
-#: gave the default's error at a quarter of its cost). Best-of-3 CPU times of one row differ
-#: by 5-20 % between runs on the shared machine, so costs within 20 % are a tie; the errors
-#: are deterministic, and two runs that differ only in Newton's tolerance (the same N and
-#: substeps: tol 1e-2 and 1e-3 where the largest substep, not tol, sets the time error)
-#: differ by 0.1-1 % in error and 4 % in Newton sweeps.
+#: gave the default's error at a quarter of its cost). The best times of one row differ by
+#: 5-40 % between runs on the shared machine (2026-12-17, load 3-7), so costs within 20 % of
+#: each other are called a tie; the errors are deterministic, and two runs that differ only
+#: in Newton's tolerance (the same N and substeps: tol 1e-2 and 1e-3 where the largest
+#: substep, not tol, sets the time error) differ by under 1 % in error and 4 % in Newton
+#: sweeps, which no timing here resolves.
 ERROR_RESOLUTION = 0.1
 COST_RESOLUTION = 0.2
 DEFAULT_LABEL = "default tol 1e-3"
