@@ -116,3 +116,19 @@ def test_warm_start_is_seeded(tmp_path):
         weights.append({k: v.detach().numpy().copy()
                         for k, v in model.policy.named_parameters()})
     assert all(np.array_equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
+def test_demonstrations_without_vecnormalize_are_the_env_observations():
+    """Without ``VecNormalize`` the demonstrations are the env's own observations (scaled to
+    order one), one per kept step, and the actions the schedule's."""
+    pytest.importorskip("stable_baselines3")
+    from training.factory import make_vec_env
+    from training.warmstart import _demonstrations
+
+    venv = make_vec_env(RESTAB, 3, 5, normalize=None)
+    sched = np.linspace(0.1, 0.5, 10)
+    obs, act = _demonstrations(venv, sched, 1.0, 12, 12)
+    assert obs.shape == (3 * 12, 16) and act.shape == (3 * 12,)
+    assert np.array_equal(act[:3], [0.1, 0.1, 0.1]) and np.array_equal(act[-3:], [1.0] * 3)
+    first = venv.reset()  # the starting state (the unloaded straight rod at rest) again
+    assert np.array_equal(obs[:3], first)

@@ -217,19 +217,9 @@ class ScheduleRows:
 def optimum_policy(path):
     """``(name, kind, params, factory)`` of the schedule saved by ``rodsleeve optimize --out
     FILE``."""
-    import json
+    from .optimize import load_schedule
 
-    path = pathlib.Path(path)
-    if not path.is_file():
-        raise ValueError(f"optimum file {str(path)!r} does not exist")
-    try:
-        res = json.loads(path.read_text())
-        actions = res["best_actions"]
-        tail = res["spec"]["tail_action"]
-    except (ValueError, KeyError, TypeError):
-        raise ValueError(
-            f"optimum file {str(path)!r} is not a `rodsleeve optimize --out` result"
-        ) from None
+    actions, tail, res = load_schedule(path)
     params = {"file": str(path), "check_time": res.get("check_time")}
     return (
         "optimized open-loop (CEM)",

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["OptimizeResult", "OptimizeSpec", "optimize", "run_schedule", "schedule_actions"]
+__all__ = ["OptimizeResult", "OptimizeSpec", "load_schedule", "optimize", "run_schedule",
+           "schedule_actions"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,27 @@ def schedule_actions(params: np.ndarray, n_steps: int, dt: float, knots: int | N
     for i in range(p.shape[0]):
         out[i, inside] = np.interp(t[inside], tk, p[i])
     return out
+
+
+def load_schedule(path) -> tuple:
+    """``(actions, tail, result)`` of a schedule saved by ``rodsleeve optimize --out FILE``:
+    the best schedule's actions per control step, the action after them, and the whole saved
+    result (a dict); a ``ValueError`` naming the file if it is missing or not such a result."""
+    import json
+    import pathlib
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise ValueError(f"optimum file {str(path)!r} does not exist")
+    try:
+        res = json.loads(path.read_text())
+        actions = np.asarray(res["best_actions"], dtype=float)
+        tail = float(res["spec"]["tail_action"])
+    except (ValueError, KeyError, TypeError):
+        raise ValueError(
+            f"optimum file {str(path)!r} is not a `rodsleeve optimize --out` result"
+        ) from None
+    return actions, tail, res
 
 
 def _scene(spec: OptimizeSpec):

@@ -29,7 +29,6 @@ the CEM, the envs), so a run is repeatable on one machine.
 
 from __future__ import annotations
 
-import math
 import pathlib
 import time
 
@@ -83,14 +82,11 @@ def check_warm_start(entry) -> dict:
 
 def _schedule(entry: dict, env_id: str, seed: int):
     """``(actions (n,), tail, report)`` of the entry's schedule."""
-    import json
+    from .optimize import OptimizeSpec, load_schedule, optimize
 
     if entry["schedule"] != "optimize":
-        data = json.loads(pathlib.Path(entry["schedule"]).read_text())
-        acts = np.asarray(data["best_actions"], dtype=float)
-        tail = float(data.get("spec", {}).get("tail_action", 1.0))
+        acts, tail, data = load_schedule(entry["schedule"])
         return acts, tail, {"schedule": str(entry["schedule"]), "schedule_time": data.get("time")}
-    from .optimize import OptimizeSpec, optimize
 
     spec = OptimizeSpec(env_id=env_id, knots=entry["knots"], horizon=entry["horizon"],
                         population=entry["population"], iterations=entry["iterations"],
@@ -105,20 +101,23 @@ def _schedule(entry: dict, env_id: str, seed: int):
 
 def _demonstrations(venv, actions, tail, n_steps, keep_steps):
     """Raw observations and the schedule's actions over ``n_steps`` vector steps of the SB3
-    ``venv`` (a ``VecNormalize`` on top: its statistics are updated)."""
+    ``venv`` (under a ``VecNormalize`` its statistics are updated and the raw observations
+    are its ``get_original_obs()``)."""
+
+    def raw(obs):
+        return venv.get_original_obs() if hasattr(venv, "get_original_obs") else obs
+
     n = venv.num_envs
     k = np.zeros(n, dtype=np.int64)  # each sub-env's step in its episode
     obs_list, act_list = [], []
-    venv.reset()
-    raw = venv.get_original_obs() if hasattr(venv, "get_original_obs") else None
+    obs = raw(venv.reset())
     for _ in range(n_steps):
         a = np.where(k < actions.size, actions[np.minimum(k, actions.size - 1)], tail)
         keep = k < keep_steps
-        if raw is not None:
-            obs_list.append(np.asarray(raw)[keep].copy())
+        obs_list.append(np.asarray(obs)[keep].copy())
         act_list.append(a[keep])
-        _, _, dones, _ = venv.step(a.reshape(n, 1).astype(np.float32))
-        raw = venv.get_original_obs() if hasattr(venv, "get_original_obs") else None
+        obs, _, dones, _ = venv.step(a.reshape(n, 1).astype(np.float32))
+        obs = raw(obs)
         k = np.where(dones, 0, k + 1)
     return np.concatenate(obs_list), np.concatenate(act_list)
 
@@ -136,7 +135,6 @@ def _clone(model, obs, actions, entry, seed):
     params = [p for name, p in policy.named_parameters()
               if name.startswith(("mlp_extractor.policy_net.", "action_net."))]
     opt = torch.optim.Adam(params, lr=entry["bc_learning_rate"])
-    loss = torch.tensor(math.nan)
     policy.set_training_mode(True)
     for _ in range(entry["epochs"]):
         perm = torch.randperm(len(x), generator=gen)
