@@ -43,9 +43,11 @@ SCENES = [
 
 
 def _gap(a, b):
-    k = min(a.t.size, b.t.size) - (1 if (a.t.size != b.t.size or a.status or b.status) else 0)
-    return float(max(np.abs(a.l_in[:k] - b.l_in[:k]).max(),
-                     np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k]).max()))
+    """The exit/tip error of run ``a`` against ``b`` [lbar]: ``dynamics.simulation.
+    position_gap`` (the N selection's estimate, without its penalty on a different outcome)."""
+    from dynamics.simulation import position_gap
+
+    return position_gap(a, b)
 
 
 #: cheap rows are repeated until their calls have taken this much CPU time [s] (at most

@@ -36,7 +36,7 @@ from . import model as _m
 from .validation import check_choice, check_int, check_real
 
 __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
-           "exit_events",
+           "exit_events", "position_gap",
            "DEFAULT_MODES_ENV", "DEFAULT_MODES_REFERENCE", "DEFAULT_TOL"]
 
 #: Status codes of a simulation (the same codes as :data:`dynamics.integrators.STATUS_MESSAGES`).
@@ -416,11 +416,11 @@ def _replace(res, **kw):
     return dataclasses.replace(res, **kw)
 
 
-def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
+def position_gap(a: SimulationResult, b: SimulationResult) -> float:
     """Largest difference of the exit and tip positions [lbar] of two runs on the same output
-    grid (over their common times). An event's last row (the state at the event time, inside
-    the last env step at a time that depends on the substeps) is left out: comparing two such
-    rows compares the moving rod at two different times."""
+    grid (over their common times; ``inf`` if they share none). An event's last row (the state
+    at the event time, inside the last env step at a time that depends on the substeps) is
+    left out: comparing two such rows compares the moving rod at two different times."""
     k = min(a.t.size, b.t.size)
     if a.t.size != b.t.size or a.status != _S.OK or b.status != _S.OK:
         k -= 1                    # an event ended a run: compare the common env steps
@@ -428,7 +428,13 @@ def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
         return float("inf")
     du = np.hypot(a.u1[:k] - b.u1[:k], a.u2[:k] - b.u2[:k])
     dl = np.abs(a.l_in[:k] - b.l_in[:k])
-    gap = float(max(du.max(), dl.max()))
+    return float(max(du.max(), dl.max()))
+
+
+def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
+    """:func:`position_gap`, and at least the difference of the end times [T0] when the two
+    runs end differently (the modal selection's estimate: not converged)."""
+    gap = position_gap(a, b)
     if a.status != b.status:
         gap = max(gap, abs(a.t[-1] - b.t[-1]))  # different outcomes: not converged
     return gap
