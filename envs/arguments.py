@@ -166,7 +166,10 @@ COMMON = (
     Argument("damping", 0.05, "viscous damping c [sqrt(gamma B)/lbar^2]", low=0.0, high=10.0),
     Argument("dt", 0.05, "control step", low=0.0, high=1.0, low_open=True, unit="T0"),
     Argument("model", "modal", "fidelity (auto: adaptive)", kind="choice", choices=MODELS),
-    Argument("n_modes", 4, "modes of the modal model", kind="int", low=1, high=32),
+    Argument("n_modes", None, "modes of the modal model; None: chosen for modes_tol "
+             "(envs/spatial.py; 4 with time_tol = 0)", kind="int", low=1, high=32, none=True),
+    Argument("modes_tol", 1e-3, "modal truncation error the chosen n_modes must meet",
+             low=1e-6, high=0.1, unit="lbar"),
     Argument("time_tol", 1e-3, "error control of modal / auto's dynamic part; 0: fixed substeps",
              low=1e-12, high=0.1, or_zero=True, unit="lbar/T0"),
     Argument("tolerance", 1e-2, "tip error the dynamic part of model='auto' must meet",

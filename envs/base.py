@@ -208,6 +208,10 @@ class EnvConfig:
                                  f"{where}; allowed: {sorted(allowed)}")
         args = dict(allowed, **kwargs)
         self.given = set(kwargs)
+        #: the spatial error control's choice of ``n_modes`` (``model="modal"`` with
+        #: ``n_modes=None``; :class:`envs.spatial.ModesChoice`), else None
+        self.modes_choice = None
+        self._probe_kwargs = dict(kwargs)
         # ---- every argument the table bounds alone decide, checked by its row and kept as
         # the attribute of its name (None: derived below); the rest is derived from them
         for name in allowed:
@@ -397,7 +401,14 @@ class EnvConfig:
         if self.model == "modal":
             from dynamics.model import DEFAULT_SETTINGS
 
-            return "modal", self.n_modes, DEFAULT_SETTINGS["substep_scale"]
+            n_modes = self.n_modes
+            if n_modes is None:  # the spatial error control (envs/spatial.py)
+                from .spatial import choose_modes
+
+                self.modes_choice = choose_modes(self.task, self._probe_kwargs,
+                                                 self.modes_tol, self.time_tol)
+                n_modes = self.modes_choice.n_modes
+            return "modal", n_modes, DEFAULT_SETTINGS["substep_scale"]
         if self.model == "reference":
             return "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
         # "auto": the adaptive model; its dynamic part is the cheapest dynamic model whose
@@ -599,6 +610,8 @@ class EnvConfig:
         return dict(task=self.task, q=self.q, alpha=self.alpha, alpha_max=self.alpha_max,
                     lhat=self.lhat, damping=self.damping, dt=self.dt, model=self.model_kind,
                     n_modes=self.model_modes, substep_scale=self.substep_scale,
+                    modes_error_estimate=(math.nan if self.modes_choice is None
+                                          else self.modes_choice.error_estimate),
                     time_tol=self.model_time_tol, max_load_rate=self.max_load_rate,
                     max_tilt_rate=self.max_tilt_rate,
                     tilt_range=(self.tilt_lo, self.tilt_hi), straight_tol=self.straight_tol,

@@ -98,7 +98,13 @@ def pulse_schedule(model, k, period, seed=0, **kw):
 #: crossing of a slowly decaying ringing, and the reference before 2026-12-17 (N = 16 on fixed
 #: substeps) put it at 63.95 T0 where the converged runs (N = 8, 10, 12 at time_tol <= 1e-4)
 #: and the default model give 67.35 T0.
-PULSES = [(1, 17, {}), (1, 34, {}), (4, 34, {}),
+#: Since the env's N is chosen (N = 6 here, envs/spatial.py), k = 4 every 34 steps lands one
+#: axial period (3.4 T0, 5.05 %) early at the default time_tol 1e-3: the ring-down peak of
+#: |l_in - l_eq| at 64.85 T0 is 0.00999 lbar there against 0.01004 on the converged runs, on
+#: either side of settle_tol = 0.01; a 5e-5 lbar difference, 20x below the tolerance, moves
+#: the threshold crossing by a whole period (N = 4 landed on the converged side). It is checked
+#: at time_tol 3e-4 (:func:`test_knife_edge_pulses_agree_at_a_tighter_time_tol`).
+PULSES = [(1, 17, {}), (1, 34, {}),
           # a scene neither model was tuned on (71.45 T0 on both)
           (2, 34, {"q": 0.2, "alpha": math.radians(30.0), "lhat": 1.0})]
 
@@ -109,6 +115,17 @@ def test_bang_bang_pulses_restabilize_alike_on_default_and_reference(k, period, 
     out_r, t_r, _ = pulse_schedule("reference", k, period, **kw)
     assert out_d == out_r == "success"
     assert abs(t_d - t_r) <= ENVERR_RESTABILIZE_TIME_REL * t_r, (t_d, t_r)
+
+
+def test_knife_edge_pulses_agree_at_a_tighter_time_tol():
+    """k = 4 every 34 steps (see :data:`PULSES`): at the default time_tol one period early
+    (a threshold crossing within 5e-5 lbar), at 3e-4 the converged 67.35 T0."""
+    out_r, t_r, _ = pulse_schedule("reference", 4, 34)
+    out_d, t_d, _ = pulse_schedule("modal", 4, 34)
+    out_t, t_t, _ = pulse_schedule("modal", 4, 34, time_tol=3e-4)
+    assert out_d == out_t == out_r == "success"
+    assert abs(t_t - t_r) <= ENVERR_RESTABILIZE_TIME_REL * t_r, (t_t, t_r)
+    assert abs(t_d - t_r) <= 3.5, (t_d, t_r)  # at most one axial period (3.44 T0) apart
 
 
 def test_reference_model_is_the_converged_route():

@@ -26,6 +26,8 @@ def rollout(task, model, **env_kwargs):
 
     import envs  # noqa: F401
 
+    if model == "modal" and "n_modes" not in env_kwargs and env_kwargs.get("time_tol") != 0.0:
+        env_kwargs["n_modes"] = 4  # recorded before the default N became chosen (issue 11)
     env = gymnasium.make(f"RodSleeve/{task}-v0", model=model, **env_kwargs)
     rng = np.random.default_rng(SEED)
     obs, _ = env.reset(seed=SEED)

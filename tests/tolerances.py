@@ -225,3 +225,11 @@ ENVERR_RESTABILIZE_TIME_REL = 0.05
 #: (full rate 4 steps in 34) on Restabilize: exit and tip deflection [lbar]. Measured 1.0e-4
 #: (u2, against N = 12 at 1e-6); the reference before (N = 16 on fixed substeps 0.05 L^2) was 3.1e-3 off.
 ENVERR_REFERENCE_CONVERGED = 5e-4
+
+# --- env spatial error control (issue 11, envs/spatial.py, 2026-12-17) -----------------------
+#: the default env model (N chosen for modes_tol = 1e-3, time_tol 1e-3) against the converged
+#: run (N = 12, time_tol 1e-5) over 10 T0 of full-rate load pulses (4 steps in 34), exit and tip
+#: deflection [lbar]: the issue's 1e-3 at the defaults. Measured 9.6e-4 (default scene, u2:
+#: mostly time-stepping error) and 2.4e-4 (q 0.2, alpha 30 deg, lhat 1); N = 4 is 4.3e-3 and
+#: 1.9e-3 off there.
+ENVSPACE_DEFAULT_VS_CONVERGED = 1e-3
