@@ -229,3 +229,21 @@ def test_measure_shipped_adds_the_default_model_for_a_fixed_substep_config():
     assert keys == [("modal", 0, 0.0), ("modal", 1, 0.0), ("modal", 0, 0.01),
                     (DEFAULT_MODEL, 0, 0.0), (DEFAULT_MODEL, 1, 0.0)]
     assert all(r["success_rate"] == 1.0 for r in rows)
+
+
+def test_env_default_model_rows(tiny_run):
+    """``env-default``: the env's default model (modal, error control, chosen N) beside the
+    run's own (here quasistatic) and the accuracy arguments left out of it."""
+    from envs.base import EnvConfig
+    from training.evaluate import ENV_DEFAULT_LABEL, env_default_kwargs, evaluate_run
+
+    kw = env_default_kwargs({"model": "modal", "time_tol": 0.0, "n_modes": 4, "modes_tol": 1e-2,
+                             "q": 0.3, "alpha_range": [0.33, 0.36]})
+    assert kw == {"model": "modal", "q": 0.3, "alpha_range": [0.33, 0.36]}
+    cfg = EnvConfig("restabilize", **kw)
+    assert cfg.modes_choice is not None and cfg.model_time_tol == 1e-3
+    rep = evaluate_run(tiny_run, baselines=False, write=False, episodes=2, seed=100,
+                       models=("default", "env-default"), delays=(0,), noises=(0.0,))
+    assert [r["model"] for r in rep.robustness] == ["quasistatic", ENV_DEFAULT_LABEL]
+    with pytest.raises(ValueError, match="env-default"):
+        evaluate_run(tiny_run, models=("bogus",), episodes=1)

@@ -130,8 +130,9 @@ def add_training_parsers(subparsers) -> None:
                    help="best: the model of the best validation; final: the last one")
     p.add_argument(
         "--models",
-        default="default,reference",
-        help="models of the robustness table, comma-separated ('default': the run's own)",
+        default="default,env-default,reference",
+        help="models of the robustness table, comma-separated ('default': the run's own; "
+        "'env-default': the env's default model, modal with its error control and chosen N)",
     )
     p.add_argument(
         "--delays", default="0,1", help="action delays [control steps] of the robustness table"

@@ -39,6 +39,8 @@ __all__ = [
     "EVAL_SEED",
     "ROBUSTNESS_DELAYS",
     "ROBUSTNESS_MODELS",
+    "ENV_DEFAULT_LABEL",
+    "env_default_kwargs",
     "ROBUSTNESS_NOISES",
     "RAMP_SUCCESS_MIN",
     "EpisodeBatch",
@@ -744,8 +746,21 @@ def _describe_scene(env_kwargs, options):
 
 
 #: Conditions of the robustness table: models, action delays [control steps], observation
-#: noise [lbar]. ``"default"`` is the run's own model.
-ROBUSTNESS_MODELS = ("default", "reference")
+#: noise [lbar]. ``"default"`` is the run's own model; ``"env-default"`` the env's default
+#: model (``model="modal"`` with the run's arguments but its accuracy ones, ``time_tol``,
+#: ``n_modes`` and ``modes_tol``: :func:`env_default_kwargs`), when that is not the run's own.
+ROBUSTNESS_MODELS = ("default", "env-default", "reference")
+#: The env arguments that set the model's accuracy (left out for the env's default model).
+ACCURACY_ARGUMENTS = ("time_tol", "n_modes", "modes_tol")
+#: The label of the env's default model in the robustness rows.
+ENV_DEFAULT_LABEL = "modal (env default)"
+
+
+def env_default_kwargs(env_kwargs: dict) -> dict:
+    """``env_kwargs`` with the env's default model: ``model="modal"``, its error control and
+    its chosen N (the accuracy arguments left out)."""
+    return {k: v for k, v in env_kwargs.items()
+            if k not in ACCURACY_ARGUMENTS and k != "model"} | {"model": "modal"}
 ROBUSTNESS_DELAYS = (0, 1)
 ROBUSTNESS_NOISES = (0.0, 0.01)
 
@@ -788,10 +803,10 @@ def evaluate_run(
     check_int("numba_threads", numba_threads, 1, 256)
     models = tuple(models)
     for m in models:
-        if m != "default" and m not in ("quasistatic", "modal", "reference", "auto"):
+        if m not in ("default", "env-default", "quasistatic", "modal", "reference", "auto"):
             raise ValueError(
-                f"model {m!r} is not allowed; allowed: 'default', 'quasistatic', 'modal', "
-                "'reference', 'auto'"
+                f"model {m!r} is not allowed; allowed: 'default', 'env-default', "
+                "'quasistatic', 'modal', 'reference', 'auto'"
             )
     delays = tuple(check_delay(d)[0] for d in delays)
     noises = tuple(check_noise(x) for x in noises)
@@ -883,9 +898,13 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
     seeds = [seed + e for e in range(episodes)]
     models, delays, noises = conditions
     own_model = env_kwargs.get("model", "modal")
+    own_is_env_default = own_model == "modal" and not any(k in env_kwargs
+                                                          for k in ACCURACY_ARGUMENTS)
     combos = []
     for m in models:
         model = own_model if m == "default" else m
+        if m == "env-default":
+            model = own_model if own_is_env_default else ENV_DEFAULT_LABEL
         for d in delays:
             for x in noises:
                 key = (model, d, x)
@@ -925,7 +944,8 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
             if own and d == 0 and x == 0.0:
                 st = agent
             else:
-                kw = dict(env_kwargs, model=model)
+                kw = (env_default_kwargs(env_kwargs) if model == ENV_DEFAULT_LABEL
+                      else dict(env_kwargs, model=model))
                 st = evaluate_policies(
                     env_id,
                     kw,

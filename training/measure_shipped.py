@@ -56,7 +56,7 @@ def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
 def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed: int = 30000,
             policy_path: str | None = None, progress=print) -> list:
     """The rows (dicts) described in the module docstring."""
-    from .evaluate import rollout, stats_of
+    from .evaluate import ACCURACY_ARGUMENTS, env_default_kwargs, rollout, stats_of
     from .policies import NumpyPolicy, load_shipped_policy
 
     if task not in TASKS:
@@ -71,7 +71,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     own = str(kw0.pop("model", "modal"))
     conds = [(own, 0, 0.0, episodes), (own, 1, 0.0, episodes), (own, 0, 0.01, episodes),
              ("reference", 0, 0.0, reference_episodes), ("reference", 1, 0.0, reference_episodes)]
-    if own == "modal" and "time_tol" in kw0:  # trained off the env's default time stepping
+    if own == "modal" and any(k in kw0 for k in ACCURACY_ARGUMENTS):  # off the env default
         conds[3:3] = [(DEFAULT_MODEL, 0, 0.0, episodes), (DEFAULT_MODEL, 1, 0.0, episodes)]
     rows = []
     for model, delay, noise, n in conds:
@@ -79,8 +79,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
             continue
         seeds = list(range(seed, seed + n))
         t0 = time.perf_counter()
-        kw = ({k: v for k, v in kw0.items() if k != "time_tol"} | {"model": "modal"}
-              if model == DEFAULT_MODEL else {**kw0, "model": model})
+        kw = (env_default_kwargs(kw0) if model == DEFAULT_MODEL else {**kw0, "model": model})
         batch = rollout(env_id, kw, opts, lambda v: pol, seeds,
                         action_delay=delay, observation_noise=noise)
         st = stats_of(batch, "agent", "agent", task, {}).to_dict()
