@@ -23,13 +23,16 @@ draws of tilt, damping and the other randomized scene parameters), for up to
 state they amplify any difference (a 1e-8 change of the model grows to 0.4 lbar in 20 T0 on
 Restabilize), so the gap measures the sensitivity of the motion, not the model's error.
 
-The probe runs at ``time_tol * PROBE_TIME_TOL_FACTOR`` so that the gap between two ``N`` is
-the modal part, not the two runs' different time-stepping errors. With ``time_tol = 0``
+The probe runs at ``time_tol * PROBE_TIME_TOL_FACTOR``, at least ``PROBE_TIME_TOL_FLOOR *
+modes_tol``, so that the gap between two ``N`` is the modal part, not the two runs' different
+time-stepping errors, and a tiny ``time_tol`` (down to the allowed 1e-12) does not make the
+probes take minutes. With ``time_tol = 0``
 (the legacy fixed substeps) no choice is made: ``N = FIXED_SUBSTEP_MODES``.
 
 Measured (``python -m envs.spatial``, defaults, ``modes_tol = 1e-3``): Restabilize picks
-N = 6 (g(4) = 9.4e-3 on the pulses, g(6) = 1.4e-4), Tilt N = 6, Track N = 6; the choice costs
-0.5-3 s once per configuration and process (cached by :func:`choose_modes`).
+N = 6 (g(4) = 5.8e-3, g(6) = 7.2e-5), Tilt N = 6 (7.2e-4, 1.4e-5), Track N = 6 (2.2e-3,
+4.4e-5); across the documented ranges N = 4 to 8. The choice costs 0.1-3 s once per
+configuration and process (cached by :func:`choose_modes`).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["CANDIDATE_MODES", "MAX_MODES", "MODAL_SHARE", "PROBE_SCENES", "PROBE_TIME",
-           "PROBE_TIME_TOL_FACTOR", "FIXED_SUBSTEP_MODES", "ModesChoice", "choose_modes",
+           "PROBE_TIME_TOL_FACTOR", "PROBE_TIME_TOL_FLOOR", "FIXED_SUBSTEP_MODES", "ModesChoice", "choose_modes",
            "probe_actions", "probe_positions", "position_gap"]
 
 #: The candidates of N, tried from the cheapest; each is checked against N + 2.
@@ -59,6 +62,8 @@ PROBE_SCENES = 2
 PROBE_TIME = 10.0
 #: The probe's ``time_tol`` as a fraction of the env's.
 PROBE_TIME_TOL_FACTOR = 0.3
+#: The probe's ``time_tol`` is at least this fraction of ``modes_tol`` [lbar/T0 per lbar].
+PROBE_TIME_TOL_FLOOR = 0.01
 #: N of the fixed-substep route (``time_tol = 0``), the env's default before issue 11.
 FIXED_SUBSTEP_MODES = 4
 #: Pulses: full rate for PULSE_ON steps in every PULSE_PERIOD.
@@ -96,7 +101,7 @@ def probe_actions(kind: str, n_steps: int, action_dim: int) -> np.ndarray:
 def probe_positions(task: str, kwargs: dict, n_modes: int, time_tol: float):
     """Run the probes at ``n_modes``: ``(positions, end_step, outcome)`` with ``positions``
     ``(steps, B, 3)`` the exit coordinate and the tip ``(l_in, u1, u2)`` [lbar] of each probe
-    rod after each env step (NaN once its episode ended), ``end_step`` (B,) the step on
+    rod after each env step (NaN from the step on which its episode ended), ``end_step`` (B,) the step on
     which it ended (-1: ran to the end) and ``outcome`` (B,) its outcome code."""
     from .vector import RestabilizeVectorEnv, TiltVectorEnv, TrackVectorEnv
 
@@ -123,6 +128,9 @@ def probe_positions(task: str, kwargs: dict, n_modes: int, time_tol: float):
         done = (terminated | truncated) & alive
         end[done] = i
         outcome[done] = info["outcome"][done]
+        # an event (ejection, full insertion) stops the rod inside the step, at a time that
+        # depends on the substeps: the last row of an ended episode is not compared
+        pos[i, done] = np.nan
         alive &= ~done
         if not alive.any():
             break
@@ -170,7 +178,9 @@ def _plain(v):
 @functools.lru_cache(maxsize=256)
 def _choose_cached(task, key, modes_tol, time_tol):
     kwargs = json.loads(key)
-    probe_tol = max(time_tol * PROBE_TIME_TOL_FACTOR, 1e-12)
+    # the probes' own time error (over 10 T0, at most a few probe_tol per T0) stays well
+    # inside the budget; the floor keeps a tiny time_tol from making the probes hang
+    probe_tol = max(time_tol * PROBE_TIME_TOL_FACTOR, PROBE_TIME_TOL_FLOOR * modes_tol)
     t0 = time.perf_counter()
     budget = MODAL_SHARE * modes_tol
     gaps = []

@@ -126,3 +126,29 @@ def test_probe_gap_is_infinite_when_episodes_end_differently():
     assert spatial.position_gap(a, b) == math.inf == spatial.position_gap(a, c)
     with pytest.raises(ValueError, match="probe kind"):
         spatial.probe_actions("random", 3, 1)
+
+
+def test_probe_time_tol_has_a_floor(monkeypatch):
+    """A tiny time_tol does not make the probes take minutes: they run at
+    max(0.3 time_tol, 0.01 modes_tol)."""
+    seen = []
+    real = spatial.probe_positions
+
+    def spy(task, kwargs, n_modes, time_tol):
+        seen.append(time_tol)
+        return real(task, kwargs, n_modes, time_tol)
+
+    monkeypatch.setattr(spatial, "probe_positions", spy)
+    spatial.choose_modes("tilt", {"q": 0.31}, 1e-3, 1e-12)
+    spatial.choose_modes("tilt", {"q": 0.32}, 1e-3, 1e-3)
+    assert seen and set(seen) == {1e-5, 3e-4}
+
+
+def test_an_ended_probe_episode_drops_its_event_row():
+    """The full-action probe ejects the rod inside a step (at a time that depends on the
+    substeps): that row is not compared, the rows before it are."""
+    pos, end, outcome = spatial.probe_positions("restabilize", {}, 4, 3e-4)
+    full = 0  # the first rods are the full-action probes
+    assert end[full] >= 1 and outcome[full] != 0
+    assert np.isnan(pos[end[full]:, full]).all()
+    assert np.isfinite(pos[:end[full], full]).all()
