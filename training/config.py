@@ -85,6 +85,9 @@ SPECIAL_KEYS = {
     "(zoo: env_wrapper training.wrappers.ActionDelay)",
     "observation_noise": "std [lbar] of the noise on the measured positions l_in, u1, u2 "
     "(zoo: env_wrapper training.wrappers.ObservationNoise)",
+    "curriculum": "stages of easier env arguments before the true task (training.curriculum): "
+    "a list of {until: fraction of n_timesteps, env_kwargs: {settle_tol: 0.05, ...}}; "
+    "validation stays on the config's env_kwargs",
     "warm_start": "behaviour cloning of an optimized open-loop schedule before training "
     "(training.warmstart): true, or a dict (schedule: optimize | path, knots, population, "
     "iterations, demo_steps, epochs, ...)",
@@ -379,6 +382,13 @@ def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
 
         try:
             check_warm_start(cfg["warm_start"])
+        except ValueError as exc:
+            raise ValueError(f"{where}, {env_id}: {exc}") from None
+    if "curriculum" in cfg:
+        from .curriculum import check_curriculum
+
+        try:
+            check_curriculum(cfg["curriculum"], env_args)
         except ValueError as exc:
             raise ValueError(f"{where}, {env_id}: {exc}") from None
     sched = cfg.get("learning_rate_schedule", "constant")

@@ -273,6 +273,7 @@ def _train(args: TrainArgs) -> TrainResult:
     from dynamics.validation import check_int
 
     from .config import SPECIAL_KEYS, algo_class, check_env_id
+    from .curriculum import curriculum_callback, stage_env_kwargs
     from .factory import make_vec_env, normalize_kwargs, run_name, seed_everything
     from .warmstart import check_warm_start
 
@@ -305,17 +306,22 @@ def _train(args: TrainArgs) -> TrainResult:
 
     seed_everything(args.seed)
     # the env is built before the folder is written: a bad env argument leaves no folder
-    venv = make_vec_env(
-        args.env_id,
-        n_envs,
-        args.seed,
-        cfg.get("env_kwargs"),
-        cfg.get("reset_options"),
-        batched=cfg.get("batched", True),
-        normalize=norm,
-        action_delay=cfg.get("action_delay", 0),
-        observation_noise=cfg.get("observation_noise", 0.0),
-    )
+    def build_env(env_kwargs, seed, normalize=None):
+        return make_vec_env(
+            args.env_id,
+            n_envs,
+            seed,
+            env_kwargs,
+            cfg.get("reset_options"),
+            batched=cfg.get("batched", True),
+            normalize=normalize,
+            action_delay=cfg.get("action_delay", 0),
+            observation_noise=cfg.get("observation_noise", 0.0),
+        )
+
+    venv = build_env(stage_env_kwargs(cfg, 0), args.seed, norm)  # the curriculum's first stage
+    for stage in range(1, len(cfg.get("curriculum") or []) + 1):  # each stage's env arguments
+        make_vec_env(args.env_id, 1, args.seed, stage_env_kwargs(cfg, stage)).close()
     run_dir.mkdir(parents=True)
     with open(run_dir / "config.yaml", "w", encoding="utf-8") as fh:
         yaml.safe_dump({"env_id": args.env_id, "algo": args.algo, **cfg}, fh, sort_keys=False)
@@ -344,6 +350,9 @@ def _train(args: TrainArgs) -> TrainResult:
         with open(run_dir / "warm_start.json", "w", encoding="utf-8") as fh:
             fh.write(dumps(report, indent=1))
     callbacks = _callbacks(run_dir, cfg, args, venv, args.env_id, n_envs, total)
+    curriculum = curriculum_callback(cfg, total, venv, build_env, args.seed, run_dir)
+    if curriculum is not None:
+        callbacks.append(curriculum)
     t0 = time.perf_counter()
     model.learn(total_timesteps=total, callback=callbacks, progress_bar=False)
     wall = time.perf_counter() - t0
@@ -372,7 +381,7 @@ def _train(args: TrainArgs) -> TrainResult:
         fh.write(dumps(result.to_dict(), indent=1))
     if args.export:
         export_run(run_dir)
-    venv.close()
+    model.get_env().close()  # the last stage's env under a curriculum
     return result
 
 

@@ -1,0 +1,43 @@
+# A success-tolerance curriculum on the low-noise robust Restabilize config (issue 13):
+# ppo_robust_lowstd.yaml (log_std_init -2, gamma 0.998, 1.5M steps, the scenes of
+# ppo_robust.yaml: tilt 19-21 deg, damping 0.04-0.06, delay 0-1 step, noise 0.01 lbar) with
+# the settle test loosened early in training (training/curriculum.py): settle_tol 0.05 lbar
+# for the first 30% of the steps, 0.025 up to 60%, then the true task's 0.01. Validation is
+# always on the true task. Results in docs/training.md ("A success-tolerance curriculum").
+default: &default
+  n_timesteps: !!float 1.5e6
+  n_envs: 32
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-2.0)"
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  gamma: 0.998
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.005
+
+RodSleeve/Restabilize-v0:
+  <<: *default
+  env_kwargs:
+    alpha_range: [0.33161255787892263, 0.3665191429188092]
+    reward_weights: {failure: 100.0, success: 50.0, deviation: 2.0}
+    time_tol: 0.0
+  env_wrapper:
+    - training.wrappers.ResetOptions: {options: {damping: [0.04, 0.06]}}
+    - training.wrappers.ActionDelay: {delay: [0, 1]}
+    - training.wrappers.ObservationNoise: {std: 0.01}
+
+rodsleeve:
+  default:
+    batched: true
+    eval_freq: 250000
+    eval_episodes: 32
+    eval_seed: 20000
+    checkpoint_freq: 1000000
+  RodSleeve/Restabilize-v0:
+    curriculum:
+      - {until: 0.3, env_kwargs: {settle_tol: 0.05}}
+      - {until: 0.6, env_kwargs: {settle_tol: 0.025}}
