@@ -1,9 +1,11 @@
 # A success-tolerance curriculum on the low-noise robust Restabilize config (issue 13):
-# ppo_robust_lowstd.yaml (log_std_init -2, gamma 0.998, 1.5M steps, the scenes of
+# ppo_robust_lowstd.yaml (log_std_init -2, gamma 0.998, 1.5M steps; the scenes of
 # ppo_robust.yaml: tilt 19-21 deg, damping 0.04-0.06, delay 0-1 step, noise 0.01 lbar) with
-# the settle test loosened early in training (training/curriculum.py): settle_tol 0.05 lbar
-# for the first 30% of the steps, 0.025 up to 60%, then the true task's 0.01. Validation is
-# always on the true task. Results in docs/training.md ("A success-tolerance curriculum").
+# the success test loosened early in training (training/curriculum.py): settle_tol 0.2 and
+# straight_tol 0.05 lbar for the first 20% of the steps, settle_tol 0.05 up to 40%, 0.025 up
+# to 60%, then the true task (0.01, 0.01). Validation is always on the true task.
+# `rodsleeve sweep --config training/configs/ppo_robust_curriculum.yaml --seeds 0-4`;
+# results in docs/training.md ("A success-tolerance curriculum").
 default: &default
   n_timesteps: !!float 1.5e6
   n_envs: 32
@@ -39,5 +41,6 @@ rodsleeve:
     checkpoint_freq: 1000000
   RodSleeve/Restabilize-v0:
     curriculum:
-      - {until: 0.3, env_kwargs: {settle_tol: 0.05}}
+      - {until: 0.2, env_kwargs: {settle_tol: 0.2, straight_tol: 0.05}}
+      - {until: 0.4, env_kwargs: {settle_tol: 0.05}}
       - {until: 0.6, env_kwargs: {settle_tol: 0.025}}
