@@ -826,12 +826,13 @@ def evaluate_run(
         )
 
 
-def _plan(env_id, episodes, baselines, ramp_rates, n_conditions):
-    """Row-steps an evaluation will take (for the progress bar's ETA)."""
+def _plan(env_id, episodes, baselines, ramp_rates, n_extra):
+    """Row-steps an evaluation will take (for the progress bar's ETA); ``n_extra``: the
+    conditions that are not the agent's own run (which is rolled out once in any case)."""
     import envs
 
     steps = envs.MAX_EPISODE_STEPS[env_id]
-    rollouts = 1 + max(n_conditions - 1, 0)
+    rollouts = 1 + n_extra
     rows = rollouts * episodes
     if baselines:
         rows += len(baseline_policies(env_id)) * episodes
@@ -915,7 +916,8 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
         from tqdm.auto import tqdm
 
         bar = tqdm(
-            total=_plan(env_id, episodes, baselines, ramp_rates, len(combos)),
+            total=_plan(env_id, episodes, baselines, ramp_rates,
+                        sum(not (own and d == 0 and x == 0.0) for _, d, x, own in combos)),
             unit="rod-step",
             unit_scale=True,
             dynamic_ncols=True,
