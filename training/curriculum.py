@@ -133,14 +133,11 @@ class CurriculumCallback:
         self._write_row(0)
 
     def _write_row(self, timesteps):
-        import inspect
+        from envs.base import COMMON_ARGUMENTS
 
-        from envs.base import EnvConfig
-
-        defaults = inspect.signature(EnvConfig.__init__).parameters
         kw = stage_env_kwargs(self.cfg, self.stage)
         extra = self.stages[self.stage]["env_kwargs"] if self.stage < len(self.stages) else {}
-        tols = [kw.get(k, defaults[k].default) for k in ("settle_tol", "straight_tol")]
+        tols = [kw.get(k, COMMON_ARGUMENTS[k]) for k in ("settle_tol", "straight_tol")]
         with open(self.path, "a", newline="", encoding="utf-8") as fh:
             csv.writer(fh).writerow([self.stage, timesteps, *tols, repr(extra)])
 

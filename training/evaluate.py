@@ -41,6 +41,7 @@ __all__ = [
     "ROBUSTNESS_MODELS",
     "ENV_DEFAULT_LABEL",
     "env_default_kwargs",
+    "runs_env_default",
     "ROBUSTNESS_NOISES",
     "RAMP_SUCCESS_MIN",
     "EpisodeBatch",
@@ -754,6 +755,8 @@ ROBUSTNESS_MODELS = ("default", "env-default", "reference")
 ACCURACY_ARGUMENTS = ("time_tol", "n_modes", "modes_tol")
 #: The label of the env's default model in the robustness rows.
 ENV_DEFAULT_LABEL = "modal (env default)"
+ROBUSTNESS_DELAYS = (0, 1)
+ROBUSTNESS_NOISES = (0.0, 0.01)
 
 
 def env_default_kwargs(env_kwargs: dict) -> dict:
@@ -761,8 +764,12 @@ def env_default_kwargs(env_kwargs: dict) -> dict:
     its chosen N (the accuracy arguments left out)."""
     return {k: v for k, v in env_kwargs.items()
             if k not in ACCURACY_ARGUMENTS and k != "model"} | {"model": "modal"}
-ROBUSTNESS_DELAYS = (0, 1)
-ROBUSTNESS_NOISES = (0.0, 0.01)
+
+
+def runs_env_default(model: str, env_kwargs: dict) -> bool:
+    """Whether ``model`` with ``env_kwargs`` (without ``model``) is the env's default model
+    (:func:`env_default_kwargs`): the modal model with no accuracy argument set."""
+    return model == "modal" and not any(k in env_kwargs for k in ACCURACY_ARGUMENTS)
 
 
 def evaluate_run(
@@ -899,8 +906,7 @@ def _evaluate_run(run_dir, episodes, seed, baselines, ramp_rates, scene, which, 
     seeds = [seed + e for e in range(episodes)]
     models, delays, noises = conditions
     own_model = env_kwargs.get("model", "modal")
-    own_is_env_default = own_model == "modal" and not any(k in env_kwargs
-                                                          for k in ACCURACY_ARGUMENTS)
+    own_is_env_default = runs_env_default(own_model, env_kwargs)
     combos = []
     for m in models:
         model = own_model if m == "default" else m

@@ -56,7 +56,7 @@ def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
 def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed: int = 30000,
             policy_path: str | None = None, progress=print) -> list:
     """The rows (dicts) described in the module docstring."""
-    from .evaluate import ACCURACY_ARGUMENTS, env_default_kwargs, rollout, stats_of
+    from .evaluate import env_default_kwargs, rollout, runs_env_default, stats_of
     from .policies import NumpyPolicy, load_shipped_policy
 
     if task not in TASKS:
@@ -71,7 +71,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     own = str(kw0.pop("model", "modal"))
     conds = [(own, 0, 0.0, episodes), (own, 1, 0.0, episodes), (own, 0, 0.01, episodes),
              ("reference", 0, 0.0, reference_episodes), ("reference", 1, 0.0, reference_episodes)]
-    if own == "modal" and any(k in kw0 for k in ACCURACY_ARGUMENTS):  # off the env default
+    if own == "modal" and not runs_env_default(own, kw0):  # trained off the env default
         conds[3:3] = [(DEFAULT_MODEL, 0, 0.0, episodes), (DEFAULT_MODEL, 1, 0.0, episodes)]
     rows = []
     for model, delay, noise, n in conds:
