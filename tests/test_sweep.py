@@ -196,7 +196,13 @@ def test_sweep_evaluates_at_every_requested_delay(tmp_path, tiny_ppo_config):
     agent at one step of delay on the same episodes; the CSV and the aggregates carry them."""
     import csv
 
-    from training.evaluate import agent_policy, evaluate_policies, load_run, scene_settings
+    from training.evaluate import (
+        agent_policy,
+        evaluate_policies,
+        load_run,
+        nominal_scene_time,
+        scene_settings,
+    )
     from training.sweep import SweepSpec, run_sweep
 
     cfg = tiny_ppo_config(n_timesteps=1024)
@@ -214,7 +220,12 @@ def test_sweep_evaluates_at_every_requested_delay(tmp_path, tiny_ppo_config):
         assert row["mean_time" if d == 0 else "mean_time_d1"] == pytest.approx(
             st.mean_restabilize_time, nan_ok=True)
     header = next(csv.reader(open(pathlib.Path(res.sweep_dir) / "trials.csv")))
-    assert {"success_rate_d1", "mean_time_d1", "tracking_error_d1"} <= set(header)
+    assert {"success_rate_d1", "mean_time_d1", "tracking_error_d1", "nominal_time",
+            "nominal_time_d1"} <= set(header)
+    for d, key in ((0, "nominal_time"), (1, "nominal_time_d1")):
+        assert row[key] == nominal_scene_time(run.env_id, run.config,
+                                              agent_policy(run.model, run.vecnormalize), 777,
+                                              action_delay=d)[0]
     assert res.aggregates["default"]["success_rate_d1"]["n"] == 1
 
 
@@ -224,3 +235,39 @@ def test_bad_eval_delays_are_refused_naming_them(tmp_path, delays):
 
     with pytest.raises(ValueError, match="eval_delays"):
         run_sweep(SweepSpec(eval_delays=delays, out=str(tmp_path), backend="serial"))
+
+
+def test_nominal_scene_time_is_the_fixed_scene_episode_or_the_time_limit():
+    """``nominal_scene_time`` runs the config's nominal scene (its tilt range and reset
+    options removed): the oracle-informed schedule succeeds there at the time a plain env at
+    the nominal tilt gives, seed for seed; a policy that never loads times out and counts as
+    the episode's time limit; Track has no time to success."""
+    import gymnasium
+    import math
+
+    import envs
+    from envs.policies import OracleRampPolicy
+    from training.evaluate import PerRow, nominal_scene_time
+
+    env_id = "RodSleeve/Restabilize-v0"
+    config = {"env_kwargs": {"alpha_range": [math.radians(19.0), math.radians(21.0)],
+                             "time_tol": 0.0},
+              "reset_options": {"damping": [0.04, 0.06]}}
+    t, outcome = nominal_scene_time(env_id, config, lambda v: PerRow(v, OracleRampPolicy), 7)
+    env = gymnasium.make(env_id, time_tol=0.0)
+    obs, info = env.reset(seed=7)
+    assert info["alpha"] == pytest.approx(math.radians(20.0))
+    pol = OracleRampPolicy(env)
+    while True:
+        obs, _, term, trunc, info = env.step(pol(obs))
+        if term or trunc:
+            break
+    env.close()
+    assert outcome == "success" == info["outcome"]
+    assert t == pytest.approx(info["restabilize_time"], abs=1e-12) and 20.0 < t < 75.0
+    zero = lambda v: (lambda obs: np.zeros((v.num_envs, 1)))  # noqa: E731
+    t0, out0 = nominal_scene_time(env_id, config, zero, 7)
+    assert out0 == "timeout"
+    assert t0 == pytest.approx(envs.MAX_EPISODE_STEPS[env_id] * 0.05)
+    with pytest.raises(ValueError, match="env_id"):
+        nominal_scene_time("RodSleeve/Track-v0", {}, zero, 7)

@@ -53,6 +53,7 @@ __all__ = [
     "evaluate_policies",
     "evaluate_run",
     "load_run",
+    "nominal_scene_time",
     "ramp_sweep",
     "rollout",
     "scene_settings",
@@ -612,6 +613,31 @@ def scene_settings(config: dict, scene: str = "config"):
             env_kwargs["reference_period"] = float(np.mean(env_kwargs["reference_period"]))
         options = {}
     return env_kwargs, options
+
+
+def nominal_scene_time(env_id: str, config: dict, policy_factory, seed: int,
+                       action_delay: int = 0) -> tuple:
+    """``(time [T0], outcome)`` of one episode of ``policy_factory`` (a batch policy factory,
+    as :func:`rollout` takes) on the nominal scene of the resolved ``config``
+    (:func:`scene_settings` with ``"fixed"``: its ranges and reset options removed), episode
+    ``seed``, ``action_delay`` control steps of latency. A failed episode (Restabilize, Tilt:
+    any outcome but ``success``) counts as the episode's time limit ``max_episode_steps x
+    dt``, so that in an IQM over seeds a failing seed ranks last instead of being dropped.
+    The figure compared with ``rodsleeve optimize``'s optimum (issue 13)."""
+    import envs
+    from envs.base import COMMON_ARGUMENTS
+
+    if _TASKS[env_id] == "track":
+        raise ValueError(f"env_id = {env_id!r} has no time to success; allowed: "
+                         "RodSleeve/Restabilize-v0, RodSleeve/Tilt-v0")
+    env_kwargs, options = scene_settings(config, "fixed")
+    batch = rollout(env_id, env_kwargs, options, policy_factory, [int(seed)],
+                    action_delay=action_delay)
+    outcome = str(batch.outcomes[0])
+    if outcome == "success":
+        return float(batch.restabilize_time[0]), outcome
+    dt = float(env_kwargs.get("dt", COMMON_ARGUMENTS["dt"]))
+    return envs.MAX_EPISODE_STEPS[env_id] * dt, outcome
 
 
 @dataclass(frozen=True)

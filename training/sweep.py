@@ -8,7 +8,8 @@ A sweep folder (``<out>/<name>``) holds:
 ``sweep.yaml``              the sweep's arguments (:class:`SweepSpec`)
 ``runs/<trial>/``           each trial's run folder (as ``rodsleeve train`` writes it)
 ``trials.csv``              one row per trial: grid point, seed, success rate, mean time to
-                            restabilize (Track: tracking error), training wall time, the
+                            restabilize (Track: tracking error), the time on the nominal
+                            scene (``nominal_time``, below), training wall time, the
                             trial process's niceness (local Ray: the driver's, not Ray's 15)
 ``sweep.json``              the rows and, per grid point, the mean and the interquartile mean
                             of each metric with 95% stratified-bootstrap intervals
@@ -23,7 +24,12 @@ one CPU per trial unless ``cpus_per_trial``) or, with ``address``, on a running 
 docs/training.md). ``backend="serial"`` runs the trials one after the other in this process,
 without Ray. The evaluation of a trial runs the deterministic agent on episodes ``eval_seed
 ..`` (by default :data:`training.evaluate.EVAL_SEED`, disjoint from the validation seeds of
-training) on the run's randomized scenes.
+training) on the run's randomized scenes, and once on the config's nominal scene (its ranges
+and reset options removed, :func:`training.evaluate.scene_settings` with ``"fixed"``; episode
+``eval_seed``): ``nominal_time`` [T0], the time to restabilize there, with a failed episode
+counted as the episode's time limit (so that a failing seed ranks last in the IQM instead of
+being dropped; Track: NaN). It is the figure to compare with ``rodsleeve optimize``'s optimum
+(issue 13's "<= 1.25x the optimized schedule on the nominal scene").
 """
 
 from __future__ import annotations
@@ -47,7 +53,7 @@ __all__ = ["SweepResult", "SweepSpec", "grid_points", "run_sweep", "run_trial"]
 TUNE_EXTRA_HINT = 'pip install -e ".[tune]"'
 #: the evaluation metrics of a trial; every delay of ``SweepSpec.eval_delays`` after the first
 #: repeats them, suffixed ``_d<delay>``
-_DELAYED = ("success_rate", "mean_time", "tracking_error")
+_DELAYED = ("success_rate", "mean_time", "tracking_error", "nominal_time")
 
 
 def _delayed_names(delays) -> tuple:
@@ -132,7 +138,14 @@ def run_trial(config: dict) -> dict:
     """One trial: train with ``config["seed"]`` and the grid point's overrides, then evaluate
     the agent on fresh episodes. Returns the trial's row (a plain dict)."""
     from .args import TrainArgs
-    from .evaluate import _TASKS, agent_policy, evaluate_policies, load_run, scene_settings
+    from .evaluate import (
+        _TASKS,
+        agent_policy,
+        evaluate_policies,
+        load_run,
+        nominal_scene_time,
+        scene_settings,
+    )
     from .factory import numba_threads
     from .train import train
 
@@ -179,6 +192,12 @@ def run_trial(config: dict) -> dict:
                 "tracking_error": st.mean_tracking_error if task == "track" else math.nan,
                 "failures": st.failures,
             }
+        for d in delays:  # the nominal scene, one deterministic episode per delay
+            evals[d]["nominal_time"] = (
+                nominal_scene_time(run.env_id, run.config,
+                                   agent_policy(run.model, run.vecnormalize),
+                                   int(spec["eval_seed"]), action_delay=d)[0]
+                if task != "track" else math.nan)
     first = evals[delays[0]]
     delayed = {name: evals[d][m] for name, m, d in _delayed_names(delays)}
     return {
@@ -188,6 +207,7 @@ def run_trial(config: dict) -> dict:
         "success_rate": first["success_rate"],
         "mean_time": first["mean_time"],
         "tracking_error": first["tracking_error"],
+        "nominal_time": first["nominal_time"],
         **delayed,
         "train_wall_s": res.wall_s,
         "eval_wall_s": time.perf_counter() - t0,
