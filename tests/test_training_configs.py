@@ -175,3 +175,32 @@ def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says(
     model = PPO("MlpPolicy", venv, policy_kwargs=_policy_kwargs(low), n_steps=8, batch_size=8)
     std = model.policy.log_std.detach().exp().numpy()
     assert std == pytest.approx([math.exp(-2.0)], rel=1e-6)
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("ppo_robust_curriculum_time25.yaml", {"env_kwargs"}),
+    ("ppo_robust_curriculum_nonorm.yaml", {"env_kwargs", "normalize"}),
+])
+def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_say(name,
+                                                                                  expected):
+    """The time-weight variant changes only ``reward_weights.time`` (25); the variant without
+    VecNormalize only ``normalize`` (off) and the reward weights (the env's defaults); the
+    curriculum stages, scenes, delay and noise stay; both keep the reward ranking (a success's
+    lower bound above any other episode's upper bound, docs/envs.md)."""
+    base = resolve_config("ppo", RESTAB, CONFIG_DIR / "ppo_robust_curriculum.yaml")
+    var = resolve_config("ppo", RESTAB, CONFIG_DIR / name)
+    changed = {k for k in base.keys() | var.keys() if base.get(k) != var.get(k)}
+    assert changed == expected
+    kw_changed = {k for k in base["env_kwargs"].keys() | var["env_kwargs"].keys()
+                  if base["env_kwargs"].get(k) != var["env_kwargs"].get(k)}
+    assert kw_changed == {"reward_weights"}
+    assert var["curriculum"] == base["curriculum"]
+    w = {"time": 1.0, "progress": 1.0, "deviation": 1.0, "action": 0.1, "success": 5.0,
+         "failure": 5.0, **var["env_kwargs"].get("reward_weights", {})}
+    if "time25" in name:
+        assert var["env_kwargs"]["reward_weights"] == {
+            **base["env_kwargs"]["reward_weights"], "time": 25.0}
+    else:
+        assert "reward_weights" not in var["env_kwargs"] and var["normalize"] is False
+    lowest_success = w["success"] + w["progress"] - w["time"] - w["deviation"] - w["action"]
+    assert lowest_success > w["progress"]
