@@ -179,6 +179,7 @@ def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says(
 
 @pytest.mark.parametrize("name, expected", [
     ("ppo_robust_curriculum_time25.yaml", {"env_kwargs"}),
+    ("ppo_robust_curriculum_time25_late.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_nonorm.yaml", {"env_kwargs", "normalize"}),
 ])
 def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_say(name,
@@ -194,7 +195,13 @@ def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_s
     kw_changed = {k for k in base["env_kwargs"].keys() | var["env_kwargs"].keys()
                   if base["env_kwargs"].get(k) != var["env_kwargs"].get(k)}
     assert kw_changed == {"reward_weights"}
-    assert var["curriculum"] == base["curriculum"]
+    if "late" in name:  # the same stages, each keeping the shipped weights (time 1)
+        assert var["curriculum"] == [
+            {"until": st["until"], "env_kwargs": {
+                **st["env_kwargs"], "reward_weights": base["env_kwargs"]["reward_weights"]}}
+            for st in base["curriculum"]]
+    else:
+        assert var["curriculum"] == base["curriculum"]
     w = {"time": 1.0, "progress": 1.0, "deviation": 1.0, "action": 0.1, "success": 5.0,
          "failure": 5.0, **var["env_kwargs"].get("reward_weights", {})}
     if "time25" in name:
