@@ -176,28 +176,21 @@ def run_trial(config: dict) -> dict:
     task = _TASKS[run.env_id]
     t0 = time.perf_counter()
     evals = {}
+    agent = agent_policy(run.model, run.vecnormalize)
     with numba_threads(1):
         for d in delays:
-            st = evaluate_policies(
-                run.env_id,
-                env_kwargs,
-                options,
-                [("agent", "agent", {}, agent_policy(run.model, run.vecnormalize))],
-                seeds,
-                action_delay=d,
-            )[0]
+            st = evaluate_policies(run.env_id, env_kwargs, options,
+                                   [("agent", "agent", {}, agent)], seeds, action_delay=d)[0]
             evals[d] = {
                 "success_rate": st.success_rate,
                 "mean_time": st.mean_restabilize_time if task != "track" else math.nan,
                 "tracking_error": st.mean_tracking_error if task == "track" else math.nan,
+                # the nominal scene, one deterministic episode
+                "nominal_time": (nominal_scene_time(run.env_id, run.config, agent,
+                                                    int(spec["eval_seed"]), action_delay=d)[0]
+                                 if task != "track" else math.nan),
                 "failures": st.failures,
             }
-        for d in delays:  # the nominal scene, one deterministic episode per delay
-            evals[d]["nominal_time"] = (
-                nominal_scene_time(run.env_id, run.config,
-                                   agent_policy(run.model, run.vecnormalize),
-                                   int(spec["eval_seed"]), action_delay=d)[0]
-                if task != "track" else math.nan)
     first = evals[delays[0]]
     delayed = {name: evals[d][m] for name, m, d in _delayed_names(delays)}
     return {
