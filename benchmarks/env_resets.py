@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
-__all__ = ["measure_resets", "measure_reset_paths", "measure_throughput",
-           "measure_slow_schedule", "main"]
+__all__ = ["measure_resets", "measure_reset_paths", "measure_seeded_resets",
+           "measure_throughput", "measure_slow_schedule", "main"]
 
 TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
 
@@ -95,6 +95,48 @@ def measure_reset_paths(env_id, model="quasistatic", num_envs=64, batches=200, b
     one_row[0] = True
     return (least(lambda i: fixed.reset()), least(lambda i: env.reset()),
             least(lambda i: env.reset(seed=i)), least(lambda i: vec._reset_rows(one_row)))
+
+
+def measure_seeded_resets(env_id="RodSleeve/Restabilize-v0", rounds=6, batches=100, batch=50):
+    """``reset(seed=i)`` [us] of ``gymnasium.make(env_id)`` (randomized tilt) with the envs'
+    seeding (:mod:`envs.seeding`) and with Gymnasium's ``seeding.np_random`` put in its place,
+    alternated ``rounds`` times in this process: ``{(wrapped, seeding): least us}`` for the
+    env as ``gymnasium.make`` returns it (``TimeLimit`` and the checkers: a seeded reset also
+    looks for the ``TimeLimit`` wrappers on the call stack) and unwrapped."""
+    import gymnasium
+    from gymnasium.utils import seeding as gym_seeding
+
+    import envs  # noqa: F401
+    from envs import base, seeding
+
+    lo, hi = _alpha_range(env_id)
+    env = gymnasium.make(env_id, alpha_range=(math.radians(lo), math.radians(hi)))
+    env.reset(seed=0)
+    fast = seeding.np_random
+    out = {}
+    counter = [0]
+
+    def least(reset):
+        best = math.inf
+        for _ in range(batches):
+            t0 = time.perf_counter()
+            for _ in range(batch):
+                counter[0] += 1
+                reset(seed=counter[0])
+            best = min(best, time.perf_counter() - t0)
+        return best / batch * 1e6
+
+    try:
+        for _ in range(rounds):
+            for name, fn in (("envs", fast), ("gymnasium", gym_seeding.np_random)):
+                base.seeding.np_random = fn
+                for wrapped, target in (("gymnasium.make", env), ("unwrapped", env.unwrapped)):
+                    us = least(target.reset)
+                    key = (wrapped, name)
+                    out[key] = min(out.get(key, math.inf), us)
+    finally:
+        base.seeding.np_random = fast
+    return out
 
 
 def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0):
@@ -181,6 +223,10 @@ def main(models=("quasistatic", "auto", "modal")):
             fixed, ranged, seeded, one_row = measure_reset_paths(env_id, model)
             print(f"{env_id}, {model}: {fixed:.1f}, {ranged:.1f}, {seeded:.1f}; {one_row:.1f}",
                   flush=True)
+    print("reset(seed=i) [us, least of 100 batches, 6 alternated rounds], Restabilize: "
+          "envs' seeding against Gymnasium's")
+    for (wrapped, name), us in sorted(measure_seeded_resets().items()):
+        print(f"  {wrapped:15s} {name:10s} {us:6.1f}", flush=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

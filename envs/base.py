@@ -24,6 +24,7 @@ import numpy as np
 from dynamics.validation import check_choice, check_int
 
 from . import _kernels as kernels
+from . import seeding
 from .arguments import COMMON, MODELS, Argument, check_number, check_pair
 from .fidelity import (REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE,  # base -> fidelity, never back
                        REFERENCE_TIME_TOL)
@@ -778,7 +779,8 @@ class RodSleeveEnv(_import_gym().Env):
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        if seed is not None:  # what gymnasium.Env.reset does, with the fast seeding
+            self._np_random, self._np_random_seed = seeding.np_random(seed)
         if seed is not None or not self._limit_checked:
             self._find_time_limit()
         cfg = self.config

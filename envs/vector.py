@@ -43,13 +43,13 @@ from typing import Any
 
 import numba
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from dynamics.validation import check_int
 
 from . import _kernels as kernels
+from . import seeding
 from .base import EnvConfig, check_action
 
 __all__ = ["RodSleeveVectorEnv", "RestabilizeVectorEnv", "TiltVectorEnv", "TrackVectorEnv"]
