@@ -180,11 +180,14 @@ def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says(
 @pytest.mark.parametrize("name, expected", [
     ("ppo_robust_curriculum_time25.yaml", {"env_kwargs"}),
     ("ppo_robust_curriculum_time25_late.yaml", {"env_kwargs", "curriculum"}),
+    ("ppo_robust_curriculum_time25_short.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_nonorm.yaml", {"env_kwargs", "normalize"}),
 ])
 def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_say(name,
                                                                                   expected):
-    """The time-weight variant changes only ``reward_weights.time`` (25); the variant without
+    """The time-weight variants change only ``reward_weights.time`` (25; ``_late``: in the true
+    task only; ``_short``: with the loose stages ending at 10/20/30% instead of 20/40/60% of
+    the steps); the variant without
     VecNormalize only ``normalize`` (off) and the reward weights (the env's defaults); the
     curriculum stages, scenes, delay and noise stay; both keep the reward ranking (a success's
     lower bound above any other episode's upper bound, docs/envs.md)."""
@@ -200,6 +203,8 @@ def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_s
             {"until": st["until"], "env_kwargs": {
                 **st["env_kwargs"], "reward_weights": base["env_kwargs"]["reward_weights"]}}
             for st in base["curriculum"]]
+    elif "short" in name:  # the same stages, ending at half the fraction of the steps
+        assert var["curriculum"] == [{**st, "until": st["until"] / 2} for st in base["curriculum"]]
     else:
         assert var["curriculum"] == base["curriculum"]
     w = {"time": 1.0, "progress": 1.0, "deviation": 1.0, "action": 0.1, "success": 5.0,
