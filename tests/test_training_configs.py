@@ -181,6 +181,7 @@ def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says(
     ("ppo_robust_curriculum_time25.yaml", {"env_kwargs"}),
     ("ppo_robust_curriculum_time25_late.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_time25_short.yaml", {"env_kwargs", "curriculum"}),
+    ("ppo_robust_curriculum_time25_late_short.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_nonorm.yaml", {"env_kwargs", "normalize"}),
 ])
 def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_say(name,
@@ -198,9 +199,10 @@ def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_s
     kw_changed = {k for k in base["env_kwargs"].keys() | var["env_kwargs"].keys()
                   if base["env_kwargs"].get(k) != var["env_kwargs"].get(k)}
     assert kw_changed == {"reward_weights"}
-    if "late" in name:  # the same stages, each keeping the shipped weights (time 1)
+    shorten = 0.5 if "short" in name else 1.0
+    if "late" in name:  # the same stages, each keeping the curriculum's weights (time 1)
         assert var["curriculum"] == [
-            {"until": st["until"], "env_kwargs": {
+            {"until": st["until"] * shorten, "env_kwargs": {
                 **st["env_kwargs"], "reward_weights": base["env_kwargs"]["reward_weights"]}}
             for st in base["curriculum"]]
     elif "short" in name:  # the same stages, ending at half the fraction of the steps
