@@ -182,11 +182,12 @@ def test_low_noise_robust_config_differs_from_the_robust_one_only_where_it_says(
     ("ppo_robust_curriculum_time25_late.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_time25_short.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_time25_late_short.yaml", {"env_kwargs", "curriculum"}),
+    ("ppo_robust_curriculum_time40_late_short.yaml", {"env_kwargs", "curriculum"}),
     ("ppo_robust_curriculum_nonorm.yaml", {"env_kwargs", "normalize"}),
 ])
 def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_say(name,
                                                                                   expected):
-    """The time-weight variants change only ``reward_weights.time`` (25; ``_late``: in the true
+    """The time-weight variants change only ``reward_weights.time`` (25 or 40; ``_late``: in the true
     task only; ``_short``: with the loose stages ending at 10/20/30% instead of 20/40/60% of
     the steps); the variant without
     VecNormalize only ``normalize`` (off) and the reward weights (the env's defaults); the
@@ -211,9 +212,10 @@ def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_s
         assert var["curriculum"] == base["curriculum"]
     w = {"time": 1.0, "progress": 1.0, "deviation": 1.0, "action": 0.1, "success": 5.0,
          "failure": 5.0, **var["env_kwargs"].get("reward_weights", {})}
-    if "time25" in name:
+    if "_time" in name:
+        weight = 40.0 if "time40" in name else 25.0
         assert var["env_kwargs"]["reward_weights"] == {
-            **base["env_kwargs"]["reward_weights"], "time": 25.0}
+            **base["env_kwargs"]["reward_weights"], "time": weight}
     else:
         assert "reward_weights" not in var["env_kwargs"] and var["normalize"] is False
     lowest_success = w["success"] + w["progress"] - w["time"] - w["deviation"] - w["action"]

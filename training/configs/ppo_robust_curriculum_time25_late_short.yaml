@@ -1,4 +1,5 @@
-# The shipped Restabilize config (issue 13, since 2026-12-17): the success-tolerance curriculum
+# A variant kept for the record (issue 13; shipped for a few hours on 2026-12-17, then replaced
+# by ppo_robust_curriculum_time40_late_short.yaml, the same with the time weight 40): the success-tolerance curriculum
 # of ppo_robust_curriculum.yaml with the time penalty's weight 25 in the true task only (as
 # ppo_robust_curriculum_time25_late.yaml: an episode of the whole 75 T0 horizon pays -25; the
 # loose stages keep the curriculum's weights, time 1) and the loose stages shortened to the
