@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from gymnasium import error
 from gymnasium.utils import seeding as _gym_seeding
 from numpy.random.bit_generator import ISpawnableSeedSequence
 
@@ -125,13 +124,10 @@ class _LazySeedSequence(ISpawnableSeedSequence):
 
 
 def np_random(seed: int | None = None) -> tuple[np.random.Generator, int]:
-    """``gymnasium.utils.seeding.np_random`` (same generator, same returned seed, same errors),
-    fast for seeds in ``[0, 2**64)``."""
-    if seed is None or type(seed) is not int or not 0 <= seed < 2 ** 64:
-        if seed is not None and not (isinstance(seed, int) and 0 <= seed):
-            if isinstance(seed, int) is False:
-                raise error.Error(f"Seed must be a python integer, actual type: {type(seed)}")
-            raise error.Error(f"Seed must be greater or equal to zero, actual value: {seed}")
+    """``gymnasium.utils.seeding.np_random`` (same generator, same returned seed), fast for
+    seeds in ``[0, 2**64)``; anything else (``None``, larger seeds, invalid seeds and their
+    errors) is Gymnasium's function itself."""
+    if type(seed) is not int or not 0 <= seed < 2 ** 64:  # None, big seeds, bad seeds' errors
         return _gym_seeding.np_random(seed)
     words = _pcg64_words(seed if seed < 2 ** 63 else np.uint64(seed))
     return np.random.Generator(np.random.PCG64(_LazySeedSequence(seed, words))), seed

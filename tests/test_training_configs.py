@@ -200,16 +200,15 @@ def test_curriculum_variants_differ_from_the_curriculum_config_only_where_they_s
     kw_changed = {k for k in base["env_kwargs"].keys() | var["env_kwargs"].keys()
                   if base["env_kwargs"].get(k) != var["env_kwargs"].get(k)}
     assert kw_changed == {"reward_weights"}
+    # the same stages; "short": ending at half the fraction of the steps; "late": each keeping
+    # the curriculum's weights (time 1)
     shorten = 0.5 if "short" in name else 1.0
-    if "late" in name:  # the same stages, each keeping the curriculum's weights (time 1)
-        assert var["curriculum"] == [
-            {"until": st["until"] * shorten, "env_kwargs": {
-                **st["env_kwargs"], "reward_weights": base["env_kwargs"]["reward_weights"]}}
-            for st in base["curriculum"]]
-    elif "short" in name:  # the same stages, ending at half the fraction of the steps
-        assert var["curriculum"] == [{**st, "until": st["until"] / 2} for st in base["curriculum"]]
-    else:
-        assert var["curriculum"] == base["curriculum"]
+    stages = [{**st, "until": st["until"] * shorten} for st in base["curriculum"]]
+    if "late" in name:
+        stages = [{**st, "env_kwargs": {**st["env_kwargs"],
+                                        "reward_weights": base["env_kwargs"]["reward_weights"]}}
+                  for st in stages]
+    assert var["curriculum"] == stages
     w = {"time": 1.0, "progress": 1.0, "deviation": 1.0, "action": 0.1, "success": 5.0,
          "failure": 5.0, **var["env_kwargs"].get("reward_weights", {})}
     if "_time" in name:
