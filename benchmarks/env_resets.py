@@ -139,14 +139,16 @@ def measure_seeded_resets(env_id="RodSleeve/Restabilize-v0", rounds=6, batches=1
     return out
 
 
-def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0):
-    """``(zero_action, random_action)`` rod-steps per second of a vector env."""
+def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0,
+                       **env_kwargs):
+    """``(zero_action, random_action)`` rod-steps per second of a vector env (``env_kwargs``
+    go to the env, e.g. ``n_modes``)."""
     import gymnasium
 
     import envs  # noqa: F401
 
     vec = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
-                             model=model)
+                             model=model, **env_kwargs)
     rates = []
     for random in (False, True):
         vec.reset(seed=seed)

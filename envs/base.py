@@ -209,8 +209,9 @@ class EnvConfig:
                                  f"{where}; allowed: {sorted(allowed)}")
         args = dict(allowed, **kwargs)
         self.given = set(kwargs)
-        #: the spatial error control's choice of ``n_modes`` (``model="modal"`` with
-        #: ``n_modes=None``; :class:`envs.spatial.ModesChoice`), else None
+        #: the spatial error control's choice of ``n_modes`` (``model="modal"`` or ``"auto"``
+        #: with ``n_modes=None`` and ``time_tol > 0``; :class:`envs.spatial.ModesChoice`; for
+        #: ``"auto"`` at ``modes_tol = tolerance``), else None
         self.modes_choice = None
         self._probe_kwargs = dict(kwargs)
         # ---- every argument the table bounds alone decide, checked by its row and kept as
@@ -412,8 +413,25 @@ class EnvConfig:
             return "modal", n_modes, DEFAULT_SETTINGS["substep_scale"]
         if self.model == "reference":
             return "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
-        # "auto": the adaptive model; its dynamic part is the cheapest dynamic model whose
-        # measured error meets the tolerance (envs/fidelity.py)
+        # "auto": the adaptive model. Its dynamic part is the modal model of the error
+        # control: N given, or chosen by the spatial control (envs/spatial.py) for
+        # ``tolerance`` on probes of this configuration, stepped at ``time_tol``. Only the
+        # fixed substeps (time_tol = 0) read the measured table (envs/fidelity.py), whose rows
+        # say which (N, substep scale) meets the tolerance on its benchmark scenes.
+        from dynamics.model import DEFAULT_SETTINGS
+
+        if self.time_tol > 0.0 or self.n_modes is not None:
+            n_modes = self.n_modes
+            if n_modes is None:
+                from .spatial import choose_modes
+
+                # (a tolerance above modes_tol's range gives that range's N: the fewest
+                # modes the probes can vouch for)
+                modes_tol = min(self.tolerance, ARGUMENTS["modes_tol"].high)
+                self.modes_choice = choose_modes(self.task, self._probe_kwargs, modes_tol,
+                                                 self.time_tol)
+                n_modes = self.modes_choice.n_modes
+            return "auto", n_modes, DEFAULT_SETTINGS["substep_scale"]
         from .fidelity import choose_model, load_table
 
         rows = [r for r in load_table()[0] if r["model"] != "quasistatic"]

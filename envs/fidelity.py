@@ -21,10 +21,11 @@ With the shipped measured table at the default scene (docs/envs.md lists the cho
 lbar); 2e-2 gives N = 3 at the default ``substep_scale = 0.25`` (1.7e-2); 0.3 gives the
 quasistatic model (0.24: its error is the whole dynamic response).
 
-Since issue 11 the env steps the chosen N with the error-controlled substeps at the env
-keyword ``time_tol`` (default 1e-3 lbar/T0; ``dynamics.integrators``), so a row's
-``substep_scale`` sets only the first trial substep of each control step; with ``time_tol=0``
-the row's fixed substeps are used as measured. ``model="reference"`` is N = 12 at
+Since 2026-12-18 the table serves only the fixed substeps (``time_tol=0``), where a row's
+``substep_scale`` is used as measured: with the error control (``time_tol > 0``, the default)
+``model="auto"`` takes its dynamic part's N from the spatial control at ``modes_tol =
+tolerance`` (:mod:`envs.spatial`: probes of the configuration in front of it, N against
+N + 2), as ``model="modal"`` does at ``modes_tol``. ``model="reference"`` is N = 12 at
 ``time_tol = 1e-4`` (:data:`REFERENCE_TIME_TOL`); the rows of the table were measured
 against the earlier reference (N = 16, fixed substeps at 0.05).
 

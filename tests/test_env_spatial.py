@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from dynamics.model import SET_TIME_TOL
 from envs import spatial
 from envs.base import EnvConfig
 from tests.test_env_error_control import _pulse_positions
@@ -107,8 +108,38 @@ def test_explicit_n_modes_and_fixed_substeps_skip_the_probe():
     fixed = EnvConfig("restabilize", time_tol=0.0)
     assert fixed.model_modes == spatial.FIXED_SUBSTEP_MODES == 4
     assert fixed.modes_choice.source == "fixed substeps"
-    for model in ("quasistatic", "auto", "reference"):
+    for model in ("quasistatic", "reference"):
         assert EnvConfig("restabilize", model=model).modes_choice is None
+    auto = EnvConfig("restabilize", model="auto", n_modes=5)
+    assert auto.model_modes == 5 and auto.modes_choice is None
+
+
+@pytest.mark.parametrize("task", ["restabilize", "tilt", "track"])
+def test_auto_dynamic_part_is_chosen_by_the_probes_at_its_tolerance(task):
+    """model="auto": the dynamic part's N is the spatial control's choice at ``tolerance``
+    (the smallest candidate whose gap to N + 2 is within MODAL_SHARE x tolerance), not the
+    static table's (which gave N = 3, gap 3.2e-2 on Restabilize's probes)."""
+    cfg = EnvConfig(task, model="auto")
+    c = cfg.modes_choice
+    budget = spatial.MODAL_SHARE * cfg.tolerance
+    assert c.source == "probe" and cfg.model_modes == c.n_modes
+    assert c.error_estimate <= budget
+    assert all(g > budget for n, g in c.gaps if n < c.n_modes)
+    assert cfg.rod_model.settings[SET_TIME_TOL] == cfg.time_tol
+    tight = EnvConfig(task, model="auto", tolerance=1e-4)
+    assert tight.model_modes >= cfg.model_modes
+    assert tight.modes_choice.error_estimate <= spatial.MODAL_SHARE * 1e-4 or (
+        tight.model_modes == spatial.MAX_MODES)
+
+
+def test_auto_on_fixed_substeps_reads_the_measured_table():
+    from envs.fidelity import choose_model, load_table
+
+    cfg = EnvConfig("restabilize", model="auto", time_tol=0.0)
+    rows = [r for r in load_table()[0] if r["model"] != "quasistatic"]
+    choice = choose_model(cfg.tolerance, dt=cfg.dt, ramp_time=cfg._fastest_ramp_time(), rows=rows)
+    assert cfg.modes_choice is None
+    assert (cfg.model_modes, cfg.substep_scale) == (choice.n_modes, choice.substep_scale)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1e-3, 0.5, float("nan"), "1e-3"])

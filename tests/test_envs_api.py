@@ -226,6 +226,9 @@ def test_auto_picks_the_cheapest_model_within_tolerance(monkeypatch):
     c = pick(1e-3)
     assert (c.n_modes, c.substep_scale, c.error) == (4, 0.05, 3e-4)  # worst scene counts
     assert pick(1e-5).kind == "reference"
-    # model="auto" is the adaptive model; its dynamic part is the cheapest dynamic row
-    env = gymnasium.make("RodSleeve/Restabilize-v0", model="auto", tolerance=0.05)
+    # model="auto" is the adaptive model; on fixed substeps (time_tol = 0) its dynamic part
+    # is the cheapest dynamic row (with the error control, the probes choose it:
+    # tests/test_env_spatial.py)
+    env = gymnasium.make("RodSleeve/Restabilize-v0", model="auto", tolerance=0.05, time_tol=0.0)
     assert env.unwrapped.config.model_kind == "auto" and env.unwrapped.config.model_modes == 3
+    assert env.unwrapped.config.substep_scale == 0.25

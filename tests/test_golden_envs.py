@@ -28,6 +28,10 @@ def rollout(task, model, **env_kwargs):
 
     if model == "modal" and "n_modes" not in env_kwargs and env_kwargs.get("time_tol") != 0.0:
         env_kwargs["n_modes"] = 4  # recorded before the default N became chosen (issue 11)
+    if model == "auto" and "n_modes" not in env_kwargs and env_kwargs.get("time_tol") != 0.0:
+        # recorded when auto's dynamic part took N = 3 from the measured table (substep
+        # scale 0.3, the default); since then the spatial control chooses it
+        env_kwargs["n_modes"] = 3
     env = gymnasium.make(f"RodSleeve/{task}-v0", model=model, **env_kwargs)
     rng = np.random.default_rng(SEED)
     obs, _ = env.reset(seed=SEED)
