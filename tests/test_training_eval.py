@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import pathlib
 import subprocess
 import sys
 import warnings
@@ -229,6 +230,39 @@ def test_measure_shipped_adds_the_default_model_for_a_fixed_substep_config():
     assert keys == [("modal", 0, 0.0), ("modal", 1, 0.0), ("modal", 0, 0.01),
                     (DEFAULT_MODEL, 0, 0.0), (DEFAULT_MODEL, 1, 0.0)]
     assert all(r["success_rate"] == 1.0 for r in rows)
+
+
+def test_measure_sweep_aggregates_the_seeds_against_the_baseline(tmp_path):
+    """``measure_shipped --sweep``: every seed's policy measured in every condition; the
+    aggregate over two copies of one policy is that policy's value (IQM and both interval
+    ends); the ratio is the IQM over the scripted baseline's value on the same episodes;
+    a missing seed is a ValueError naming the sweep, exit code 2 on the command line."""
+    import shutil
+
+    from training.measure_shipped import DEFAULT_MODEL, main, measure_sweep
+
+    src = pathlib.Path(__file__).parent.parent / "training" / "policies" / "restabilize.npz"
+    for s in (0, 1):
+        (tmp_path / "runs" / f"00_s{s}").mkdir(parents=True)
+        shutil.copy(src, tmp_path / "runs" / f"00_s{s}" / "policy.npz")
+    out = measure_sweep("restabilize", str(tmp_path), [0, 1], episodes=2,
+                        reference_episodes=0, seed=40000, progress=lambda line: None)
+    conds = ["modal d0 n0", "modal d1 n0", "modal d0 n0.01", f"{DEFAULT_MODEL} d0 n0",
+             f"{DEFAULT_MODEL} d1 n0"]
+    assert list(out["aggregate"]) == conds
+    assert set(out["baseline"]) == {c for c in conds if not c.endswith("n0.01")}
+    for c in conds:
+        row = next(r for r in out["seeds"]["0"]
+                   if f"{r['model']} d{r['action_delay']} n{r['noise_lbar']:g}" == c)
+        t = out["aggregate"][c]["mean_restabilize_time"]
+        assert t["iqm"] == pytest.approx(row["mean_restabilize_time"], rel=1e-12)
+        assert t["iqm_ci"] == pytest.approx([row["mean_restabilize_time"]] * 2, rel=1e-12)
+        base = out["baseline"][c.replace("n0.01", "n0")]["mean_restabilize_time"]
+        assert t["iqm_over_baseline"] == pytest.approx(t["iqm"] / base, rel=1e-12)
+        assert out["aggregate"][c]["success_rate"]["iqm"] == 1.0
+    with pytest.raises(ValueError, match="00_s2"):
+        measure_sweep("restabilize", str(tmp_path), [2], progress=lambda line: None)
+    assert main(["--task", "restabilize", "--sweep", str(tmp_path), "--seeds", "5"]) == 2
 
 
 def test_env_default_model_rows(tiny_run):

@@ -12,6 +12,15 @@ that trains with its own ``time_tol`` (the robust ones: 0, fixed substeps) also 
 env's default model (modal at the default ``time_tol``) with delay 0 and 1. Restabilize
 rows on the training model also give success and mean time by drawn tilt (0.5 deg bins).
 One JSON object per condition is printed (``--out FILE``: also written as a list).
+
+``--sweep DIR --seeds 0-4`` measures every seed's policy of a ``rodsleeve sweep`` folder
+(``DIR/runs/00_s<seed>/policy.npz``, the first grid point) the same way, runs the task's first
+scripted baseline (Track: the oracle's open loop; Restabilize: the oracle schedule; Tilt: the
+scripted tilt schedule) on the same episodes of each condition without noise, and prints per
+condition the mean and interquartile mean over the seeds of the task's metric (Track: mean
+tracking error; the others: success rate and mean restabilize time) with 95%
+stratified-bootstrap intervals (:func:`training.stats.aggregate`) and the IQM's ratio to the
+baseline's value (and the ratio of the interval's upper end).
 """
 
 from __future__ import annotations
@@ -24,7 +33,7 @@ import time
 
 import numpy as np
 
-__all__ = ["measure", "main"]
+__all__ = ["measure", "measure_sweep", "main"]
 
 TASKS = ("restabilize", "tilt", "track")
 #: The row label of the env's default model (modal at its default ``time_tol``), measured
@@ -95,6 +104,76 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     return rows
 
 
+def _metrics(task):
+    return ("mean_tracking_error",) if task == "track" else ("success_rate",
+                                                              "mean_restabilize_time")
+
+
+def measure_sweep(task: str, sweep_dir: str, seeds, episodes: int = 100,
+                  reference_episodes: int = 50, seed: int = 40000, progress=print) -> dict:
+    """The sweep mode of the module docstring: ``{"seeds": {seed: rows}, "baseline": {condition:
+    row}, "aggregate": {condition: {metric: aggregate + ratio}}}``, a condition being
+    ``"<model> d<delay> n<noise>"``."""
+    import pathlib
+
+    from .evaluate import baseline_policies, env_default_kwargs, rollout, stats_of
+    from .policies import NumpyPolicy
+    from .stats import aggregate
+
+    if task not in TASKS:
+        raise ValueError(f"task = {task!r} is not allowed; allowed: {', '.join(TASKS)}")
+    env_id = f"RodSleeve/{task.capitalize()}-v0"
+    paths = {int(s): pathlib.Path(sweep_dir) / "runs" / f"00_s{int(s)}" / "policy.npz"
+             for s in seeds}
+    missing = [str(q) for q in paths.values() if not q.is_file()]
+    if missing:
+        raise ValueError(f"sweep = {sweep_dir!r} has no policy for the seeds asked: "
+                         f"{', '.join(missing)} missing")
+    per_seed = {}
+    for s, path in paths.items():
+        per_seed[s] = measure(task, episodes, reference_episodes, seed, str(path),
+                              progress=lambda line: None)
+        progress(json.dumps({"policy_seed": s, **{
+            _key(r): {m: r[m] for m in _metrics(task)} for r in per_seed[s]}}))
+    first = per_seed[next(iter(per_seed))]
+    cfg = NumpyPolicy(str(next(iter(paths.values())))).meta.get("config") or {}
+    kw0 = dict(cfg.get("env_kwargs") or {})
+    opts = dict(cfg.get("reset_options") or {})
+    kw0.pop("model", None)
+    name, _, _, factory = baseline_policies(env_id)[0]
+    baseline = {}
+    for r in first:
+        key = _key({**r, "noise_lbar": 0.0})
+        if key in baseline:
+            continue
+        model, n = r["model"], r["episodes"]
+        kw = env_default_kwargs(kw0) if model == DEFAULT_MODEL else {**kw0, "model": model}
+        b = rollout(env_id, kw, opts, factory, list(range(seed, seed + n)),
+                    action_delay=r["action_delay"])
+        st = stats_of(b, name, "scripted", task, {})
+        baseline[key] = {"baseline": name, **{m: float(getattr(st, m)) for m in _metrics(task)}}
+    agg = {}
+    for r in first:
+        key = _key(r)
+        agg[key] = {}
+        for m in _metrics(task):
+            x = [next(q for q in per_seed[s] if _key(q) == key)[m] for s in per_seed]
+            a = dict(aggregate(np.asarray(x, dtype=float)))
+            ref = baseline[_key({**r, "noise_lbar": 0.0})][m]
+            if ref and math.isfinite(ref) and m != "success_rate":
+                a["iqm_over_baseline"] = a["iqm"] / ref
+                a["iqm_upper_over_baseline"] = a["iqm_ci"][1] / ref
+            agg[key][m] = a
+        progress(json.dumps({"condition": key, **agg[key]}))
+    return {"task": task, "sweep": str(sweep_dir), "episode_seed": seed,
+            "seeds": {str(s): rows for s, rows in per_seed.items()},
+            "baseline": baseline, "aggregate": agg}
+
+
+def _key(row) -> str:
+    return f"{row['model']} d{row['action_delay']} n{row['noise_lbar']:g}"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m training.measure_shipped",
                                  description=__doc__.split("\n\n")[0])
@@ -104,7 +183,24 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=30000)
     ap.add_argument("--policy", default=None, help="an exported .npz (default: the shipped one)")
     ap.add_argument("--out", default=None, help="also write the rows to this JSON file")
+    ap.add_argument("--sweep", default=None,
+                    help="a rodsleeve sweep folder: measure each of --seeds and aggregate")
+    ap.add_argument("--seeds", default="0-4", help="with --sweep: 0-4, 0,3,7 or both")
     a = ap.parse_args(argv)
+    if a.sweep is not None:
+        from .cli_experiments import _seeds
+
+        try:
+            out = measure_sweep(a.task, a.sweep, _seeds(a.seeds), a.episodes,
+                                a.reference_episodes, a.seed,
+                                progress=lambda line: print(line, flush=True))
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        if a.out:
+            with open(a.out, "w") as f:
+                json.dump(out, f, indent=1)
+        return 0
     rows = measure(a.task, a.episodes, a.reference_episodes, a.seed, a.policy,
                    progress=lambda line: print(line, flush=True))
     if a.out:

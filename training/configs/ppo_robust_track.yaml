@@ -7,7 +7,8 @@
 # model and on model="reference". Run it on 5 seeds with
 #   rodsleeve sweep --env RodSleeve/Track-v0 --config training/configs/ppo_robust_track.yaml \
 #       --seeds 0-4 --num-cpus 1 --cpus-per-trial 1 --out sweeps --name track_robust
-# results in docs/training_robust_tilt_track.md (the 5-seed run there: --timesteps 2000000).
+# results in docs/training_robust_tilt_track.md (the shipped track.npz: seed 0 of the 5-seed run at
+# the config's 5M steps, --eval-delays 0,1 --name track_5M; an earlier run at --timesteps 2000000).
 default: &default
   n_timesteps: !!float 5e6
   n_envs: 32
