@@ -5,7 +5,12 @@
 
 - rod-steps per second of the native vector env under a constant action (a load rate of
   0.03 of the maximum: long episodes, truncated at the time limit) and under uniform random
-  actions in [-1, 1] (episodes end and autoreset: resets included);
+  actions in [-1, 1] (episodes end and autoreset: resets included), the latter timed after
+  :data:`RANDOM_WARMUP_STEPS` untimed random steps from the seeded reset (quick:
+  :data:`QUICK_RANDOM_WARMUP_STEPS`): the first steps of an episode, near zero load, cost a
+  third of the later ones (modal, 256 rods: 53k rod-steps/s over the first 50 steps, 15-17k
+  from step 150 on, with the autoresets mixing the phases), so a window timed from the reset
+  overstates the rate, the more the larger B (whose short window sees only those steps);
 - the Python around the kernel per vector step [us]: the env's ``step`` with its compiled
   step kernel replaced by a Python no-op (:func:`python_overhead_us`);
 - the flops per rod-step (:data:`FLOPS_PER_ROD_STEP`, counted from the kernels' loops: see
@@ -33,7 +38,8 @@ import numpy as np
 
 from benchmarks.common import QUICK_BUSY_INTERVAL_S
 
-__all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "matmul_peak", "cartpole_rate",
+__all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "RANDOM_WARMUP_STEPS",
+           "QUICK_RANDOM_WARMUP_STEPS", "matmul_peak", "cartpole_rate",
            "flops_per_rod_step", "vector_rates", "python_overhead_us", "overhead_table",
            "bench", "main"]
 
@@ -41,6 +47,10 @@ ENV = "RodSleeve/Restabilize-v0"
 MODELS = ("quasistatic", "modal", "auto")
 BATCHES = (1, 4, 16, 64, 256, 1024, 4096)
 QUICK_BATCHES = (1, 256, 1024, 4096)
+#: Untimed random steps before the random-action window (12.5 T0 at dt 0.05: past the
+#: transient of the first steps, with the first autoresets under way).
+RANDOM_WARMUP_STEPS = 250
+QUICK_RANDOM_WARMUP_STEPS = 100
 
 
 def matmul_peak(n: int = 1024, reps: int = 5) -> dict:
@@ -74,12 +84,13 @@ def cartpole_rate(n_steps: int = 100_000) -> float:
     return n_steps / (time.perf_counter() - t0)
 
 
-def flops_per_rod_step(model: str) -> dict:
+def flops_per_rod_step(model: str, warmup: int = RANDOM_WARMUP_STEPS) -> dict:
     """Flops per rod-step of a fidelity, counted from the kernels' loops (see
-    ``docs/benchmarks.md``, "Flops per rod-step", for the count term by term)."""
+    ``docs/benchmarks.md``, "Flops per rod-step", for the count term by term), on the same
+    random actions as the rates, after the same warm-up."""
     from benchmarks.flops import count
 
-    return count(model)
+    return count(model, warmup=warmup)
 
 
 def _make(model, B, **kw):
@@ -100,8 +111,10 @@ def _steps_for(vec, acts, target_s):
     return int(min(max(3, target_s / max(per, 1e-9)), 20000))
 
 
-def vector_rates(model: str, B: int, target_s: float = 0.3, seed: int = 0) -> dict:
-    """Rod-steps per second of a ``B``-rod vector env: constant action, random actions."""
+def vector_rates(model: str, B: int, target_s: float = 0.3, seed: int = 0,
+                 warmup: int = RANDOM_WARMUP_STEPS) -> dict:
+    """Rod-steps per second of a ``B``-rod vector env: constant action, random actions (the
+    latter after ``warmup`` untimed random steps)."""
     vec = _make(model, B)
     out = {}
     for name in ("constant", "random"):
@@ -111,6 +124,8 @@ def vector_rates(model: str, B: int, target_s: float = 0.3, seed: int = 0) -> di
         else:
             rng = np.random.default_rng(seed)
             acts = list(rng.uniform(-1.0, 1.0, (64, B, 1)).astype(np.float32))
+            for i in range(warmup):
+                vec.step(acts[i % len(acts)])
         n = _steps_for(vec, acts, target_s)
         k = len(acts)
         t0 = time.perf_counter()
@@ -163,14 +178,16 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
     target = 0.1 if quick else 0.4
     interval = QUICK_BUSY_INTERVAL_S if quick else 0.5
     out = dict(env=ENV, threads=numba.get_num_threads(), load_average_start=os.getloadavg()[0],
+               random_warmup_steps=QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS,
                busy_cores_start=_busy_cores(interval))
     out["peak"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
     out["cartpole_steps_per_s"] = cartpole_rate(30_000 if quick else 100_000)
     rows = []
     for model in models:
-        fl = flops_per_rod_step(model)
+        warmup = QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS
+        fl = flops_per_rod_step(model, warmup=warmup)
         for B in batches:
-            r = vector_rates(model, B, target_s=target)
+            r = vector_rates(model, B, target_s=target, warmup=warmup)
             ovh = python_overhead_us(model, B, rounds=3 if quick else 5,
                                      n=100 if quick else 300)
             row = dict(model=model, B=B, constant=r["constant"], random=r["random"],

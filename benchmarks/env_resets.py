@@ -8,8 +8,8 @@
   ``reset(options={"reset_mask": mask})`` (the per-row draw in Python plus the batched
   kernel);
 - the rod-steps per second of a 1024-rod vector env under zero action (episodes that run to
-  the time limit) and under uniform random actions (episodes that end and autoreset), and
-  their ratio (the issue asks >= 0.3);
+  the time limit) and under uniform random actions (episodes that end and autoreset; timed
+  after :data:`RANDOM_WARMUP` untimed random steps), and their ratio (the issue asks >= 0.3);
 - the compiled step's cost of ``model="auto"`` against ``model="quasistatic"`` on the
   oracle-informed scripted schedule of each task (slow: the adaptive model stays
   quasistatic), and their ratio (the issue asks <= 2).
@@ -28,6 +28,8 @@ __all__ = ["measure_resets", "measure_reset_paths", "measure_seeded_resets",
            "measure_throughput", "measure_slow_schedule", "main"]
 
 TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
+#: Untimed random steps before the random-action window of :func:`main` (12.5 T0).
+RANDOM_WARMUP = 250
 
 
 def _alpha_range(env_id):
@@ -140,9 +142,11 @@ def measure_seeded_resets(env_id="RodSleeve/Restabilize-v0", rounds=6, batches=1
 
 
 def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, seed=0,
-                       **env_kwargs):
+                       warmup=0, **env_kwargs):
     """``(zero_action, random_action)`` rod-steps per second of a vector env (``env_kwargs``
-    go to the env, e.g. ``n_modes``)."""
+    go to the env, e.g. ``n_modes``); the random-action window is timed after ``warmup``
+    untimed random steps (the first steps of an episode are the cheap ones:
+    ``benchmarks.env_batch``)."""
     import gymnasium
 
     import envs  # noqa: F401
@@ -156,6 +160,9 @@ def measure_throughput(env_id, model="quasistatic", num_envs=1024, n_steps=300, 
         dim = vec.single_action_space.shape[0]
         acts = (rng.uniform(-1, 1, (n_steps, num_envs, dim)).astype(np.float32) if random
                 else np.zeros((n_steps, num_envs, dim), dtype=np.float32))
+        if random:
+            for i in range(warmup):
+                vec.step(acts[i % n_steps])
         vec.step(acts[0])
         t0 = time.perf_counter()
         for i in range(1, n_steps):
@@ -215,7 +222,7 @@ def main(models=("quasistatic", "auto", "modal")):
         for model in models:
             single, vector = measure_resets(env_id, model)
             zero, rand = measure_throughput(env_id, model, n_steps=300 if model ==
-                                            "quasistatic" else 60)
+                                            "quasistatic" else 60, warmup=RANDOM_WARMUP)
             print(f"{env_id}, {model}: {single:.1f}, {vector:.1f}; {zero:,.0f}, {rand:,.0f}, "
                   f"{rand / zero:.2f}", flush=True)
     print("env, model: reset single [us, least of 200 batches]: fixed scene, randomized tilt, "

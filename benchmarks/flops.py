@@ -19,7 +19,8 @@ loops of ``dynamics/model_residual.py``, ``dynamics/model_matrices.py`` and
 
 The Newton sweeps, Jacobians and substeps per env step are read from the integrator's
 counters (``work[INFO_NEWTON]``, ``work[INFO_JACOBIANS]``, ``work[INFO_SUBSTEPS]``) over a
-random-action run of the vector env, so the figure follows the error control's actual work.
+random-action run of the vector env (after a warm-up past the cheap first steps of the
+episodes: ``benchmarks.env_batch``), so the figure follows the error control's actual work.
 It is an estimate (loop bodies counted by hand, branches and index arithmetic left out).
 """
 
@@ -46,9 +47,10 @@ def jacobian_flops(N: int, G: int) -> float:
     return ms + 24 * n * n + (2.0 / 3.0) * (2 * n) ** 3
 
 
-def count(model: str = "modal", n_steps: int = 200, B: int = 64, seed: int = 0) -> dict:
+def count(model: str = "modal", n_steps: int = 200, B: int = 64, seed: int = 0,
+          warmup: int = 0) -> dict:
     """Flops per rod-step of ``model`` on ``RodSleeve/Restabilize-v0`` (random actions,
-    ``B`` rods, ``n_steps`` steps): the formula of the module docstring with the measured
+    ``B`` rods, ``n_steps`` steps counted after ``warmup`` uncounted ones): the formula of the module docstring with the measured
     counters. ``model="quasistatic"`` has no modal step: ``flops`` None (its closed-form
     Newton on elliptic integrals is not counted). For ``"auto"``, the dynamic steps' share
     (``info["dynamic_active"]``) times the modal cost of those steps."""
@@ -66,6 +68,8 @@ def count(model: str = "modal", n_steps: int = 200, B: int = 64, seed: int = 0) 
     vec.reset(seed=seed)
     rng = np.random.default_rng(seed)
     tot = dict(newton=0.0, jac=0.0, sub=0.0, dyn=0.0, rows=0)
+    for _ in range(warmup):
+        vec.step(rng.uniform(-1.0, 1.0, (B, 1)).astype(np.float32))
     for _ in range(n_steps):
         acts = rng.uniform(-1.0, 1.0, (B, 1)).astype(np.float32)
         _, _, _, _, info = vec.step(acts)
