@@ -177,14 +177,14 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
     batches = batches or (QUICK_BATCHES if quick else BATCHES)
     target = 0.1 if quick else 0.4
     interval = QUICK_BUSY_INTERVAL_S if quick else 0.5
+    warmup = QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS
     out = dict(env=ENV, threads=numba.get_num_threads(), load_average_start=os.getloadavg()[0],
-               random_warmup_steps=QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS,
+               random_warmup_steps=warmup,
                busy_cores_start=_busy_cores(interval))
     out["peak"] = matmul_peak(n=768 if quick else 1024, reps=3 if quick else 7)
     out["cartpole_steps_per_s"] = cartpole_rate(30_000 if quick else 100_000)
     rows = []
     for model in models:
-        warmup = QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS
         fl = flops_per_rod_step(model, warmup=warmup)
         for B in batches:
             r = vector_rates(model, B, target_s=target, warmup=warmup)

@@ -24,12 +24,15 @@ import time
 
 import numpy as np
 
+from benchmarks.env_batch import RANDOM_WARMUP_STEPS
+
 __all__ = ["measure_resets", "measure_reset_paths", "measure_seeded_resets",
            "measure_throughput", "measure_slow_schedule", "main"]
 
 TASKS = ("RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0", "RodSleeve/Track-v0")
-#: Untimed random steps before the random-action window of :func:`main` (12.5 T0).
-RANDOM_WARMUP = 250
+#: Untimed random steps before the random-action window of :func:`main` (12.5 T0): the
+#: vector-env bench's (the first steps of an episode are the cheap ones).
+RANDOM_WARMUP = RANDOM_WARMUP_STEPS
 
 
 def _alpha_range(env_id):

@@ -400,38 +400,28 @@ class EnvConfig:
     def _resolve_model(self):
         if self.model == "quasistatic":
             return "quasistatic", 0, 0.0
-        if self.model == "modal":
-            from dynamics.model import DEFAULT_SETTINGS
-
-            n_modes = self.n_modes
-            if n_modes is None:  # the spatial error control (envs/spatial.py)
-                from .spatial import choose_modes
-
-                self.modes_choice = choose_modes(self.task, self._probe_kwargs,
-                                                 self.modes_tol, self.time_tol)
-                n_modes = self.modes_choice.n_modes
-            return "modal", n_modes, DEFAULT_SETTINGS["substep_scale"]
         if self.model == "reference":
             return "reference", REFERENCE_MODES, REFERENCE_SUBSTEP_SCALE
-        # "auto": the adaptive model. Its dynamic part is the modal model of the error
-        # control: N given, or chosen by the spatial control (envs/spatial.py) for
-        # ``tolerance`` on probes of this configuration, stepped at ``time_tol``. Only the
-        # fixed substeps (time_tol = 0) read the measured table (envs/fidelity.py), whose rows
-        # say which (N, substep scale) meets the tolerance on its benchmark scenes.
-        from dynamics.model import DEFAULT_SETTINGS
+        # "modal", and the dynamic part of "auto" (the adaptive model): N given, or chosen by
+        # the spatial error control (envs/spatial.py) on probes of this configuration, for
+        # ``modes_tol`` (modal) or ``tolerance`` (auto; a tolerance above modes_tol's range
+        # gives that range's N: the fewest modes the probes can vouch for), stepped at
+        # ``time_tol``. Only auto on fixed substeps (time_tol = 0) reads the measured table
+        # (envs/fidelity.py), whose rows say which (N, substep scale) meets the tolerance on
+        # its benchmark scenes.
+        if self.model == "modal" or self.time_tol > 0.0 or self.n_modes is not None:
+            from dynamics.model import DEFAULT_SETTINGS
 
-        if self.time_tol > 0.0 or self.n_modes is not None:
             n_modes = self.n_modes
             if n_modes is None:
                 from .spatial import choose_modes
 
-                # (a tolerance above modes_tol's range gives that range's N: the fewest
-                # modes the probes can vouch for)
-                modes_tol = min(self.tolerance, ARGUMENTS["modes_tol"].high)
+                modes_tol = (self.modes_tol if self.model == "modal"
+                             else min(self.tolerance, ARGUMENTS["modes_tol"].high))
                 self.modes_choice = choose_modes(self.task, self._probe_kwargs, modes_tol,
                                                  self.time_tol)
                 n_modes = self.modes_choice.n_modes
-            return "auto", n_modes, DEFAULT_SETTINGS["substep_scale"]
+            return self.model, n_modes, DEFAULT_SETTINGS["substep_scale"]
         from .fidelity import choose_model, load_table
 
         rows = [r for r in load_table()[0] if r["model"] != "quasistatic"]

@@ -41,6 +41,12 @@ TASKS = ("restabilize", "tilt", "track")
 DEFAULT_MODEL = "modal (default)"
 
 
+def _env_id(task: str) -> str:
+    if task not in TASKS:
+        raise ValueError(f"task = {task!r} is not allowed; allowed: {', '.join(TASKS)}")
+    return f"RodSleeve/{task.capitalize()}-v0"
+
+
 def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
     """Restabilize: (episodes, successes, mean time) per 0.5 deg bin of the drawn tilt."""
     import gymnasium
@@ -68,9 +74,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     from .evaluate import env_default_kwargs, rollout, runs_env_default, stats_of
     from .policies import NumpyPolicy, load_shipped_policy
 
-    if task not in TASKS:
-        raise ValueError(f"task = {task!r} is not allowed; allowed: {', '.join(TASKS)}")
-    env_id = f"RodSleeve/{task.capitalize()}-v0"
+    env_id = _env_id(task)
     pol = load_shipped_policy(env_id) if policy_path is None else NumpyPolicy(policy_path)
     if pol is None:
         raise ValueError(f"no shipped policy for {env_id}; give --policy FILE")
@@ -120,9 +124,7 @@ def measure_sweep(task: str, sweep_dir: str, seeds, episodes: int = 100,
     from .policies import NumpyPolicy
     from .stats import aggregate
 
-    if task not in TASKS:
-        raise ValueError(f"task = {task!r} is not allowed; allowed: {', '.join(TASKS)}")
-    env_id = f"RodSleeve/{task.capitalize()}-v0"
+    env_id = _env_id(task)
     paths = {int(s): pathlib.Path(sweep_dir) / "runs" / f"00_s{int(s)}" / "policy.npz"
              for s in seeds}
     missing = [str(q) for q in paths.values() if not q.is_file()]
