@@ -129,7 +129,9 @@ def test_this_process_uses_the_keyed_folder():
     from dynamics import elliptic  # noqa: F401  (a kernel module)
 
     if os.environ.get("RODSLEEVE_NUMBA_CACHE") == "0":
-        pytest.skip("keyed cache turned off")
+        # turned off by the user: the module leaves numba's own setting alone
+        assert nc.configure() is None
+        return
     assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"] == str(nc.cache_dir())
 
 

@@ -50,13 +50,17 @@ def test_stratified_bootstrap_resamples_within_each_task():
 
 
 def test_own_estimators_agree_with_rliable():
-    pytest.importorskip("rliable")
     from training.stats import _rliable
 
-    if _rliable() is None:
-        pytest.skip("rliable does not import here")
     rng = np.random.default_rng(0)
     x = rng.normal(10.0, 2.0, size=(50, 1))
+    if _rliable() is None:
+        # without rliable (the tune extra), the default falls back to the own estimators and
+        # asking for rliable is a clear error
+        assert aggregate(x, reps=200)["estimator"] == "rodsleeve"
+        with pytest.raises(ValueError, match="rliable"):
+            aggregate(x, reps=200, use_rliable=True)
+        return
     a = aggregate(x, reps=4000, use_rliable=True)
     b = aggregate(x, reps=4000, use_rliable=False)
     assert a["estimator"] == "rliable" and b["estimator"] == "rodsleeve"
