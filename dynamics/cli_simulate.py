@@ -245,7 +245,7 @@ def run_simulate(args) -> int:
         q, alpha_deg, lhat, damping, p_final, ramp_time, t_end, dt, modes = _parse(args)
         paths = _check_outputs(args, t_end, dt)
         from .cli_io import OutputSet
-        from .simulation import ramp, simulate
+        from .simulation import TIME_CHECK_RATIO, ramp, simulate
 
         alpha = math.radians(alpha_deg)
         n_steps = int(math.ceil(t_end / dt))
@@ -276,6 +276,8 @@ def run_simulate(args) -> int:
         "tol": res.tol, "modes_tried": list(res.modes_tried),
         "modal_error_estimate": res.modal_error_estimate,
         "time_error_estimate": res.time_error_estimate,
+        "time_error_check": res.time_error_check, "time_tol_used": res.time_tol_used,
+        "time_check_met": res.time_check_met,
         "max_substeps_per_step": res.max_substeps_per_step,
         "rejected_pairs": res.rejected_pairs,
         "out": args.out,
@@ -289,5 +291,13 @@ def run_simulate(args) -> int:
         for e in res.events:
             print(f"event: {e.kind} at t = {e.t:.6g} T0")
         print("final: " + ", ".join(f"{k} = {v:.6g}" for k, v in fs.items()))
+        if res.tol is not None and not math.isnan(res.time_error_check):
+            used = res.time_tol_used
+            pair = ((used, used / TIME_CHECK_RATIO) if res.time_check_met
+                    else (used * TIME_CHECK_RATIO, used))
+            print(f"error estimates [lbar]: modes {res.modal_error_estimate:.2g} (N - 2 against "
+                  f"N); time {res.time_error_check:.2g} (time_tol {pair[0]:g} against "
+                  f"{pair[1]:g}; the run returned: {used:g})"
+                  + ("" if res.time_check_met else ", still above the time budget"))
         print(f"energy drift (power balance): {res.energy_drift:.3g}; CSV: {args.out}")
     return 0 if res.success else 1

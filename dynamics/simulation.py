@@ -66,24 +66,36 @@ MODES_START = 4
 MODES_STEP = 2
 MODES_MAX = 12
 #: The modal selection's split of ``tol`` between space and time: the run at ``N`` is accepted
-#: when ``gap(N - 2, N) <= max(MODAL_SHARE tol, tol - TIME_ERROR_FACTOR time_error_estimate)``,
-#: i.e. the modal error may use at least half of ``tol`` and whatever the run's measured time
-#: error leaves. The time part is the run's sum of local step-doubling estimates times
-#: ``TIME_ERROR_FACTOR``: the global time error of the runs, measured against
-#: ``method="converged"`` at the same N = 12 on the five scenes of ``benchmarks.error_control``,
-#: is 1.4-3.3x that sum at tol 1e-3 (0.5-4.1x at 1e-2 and 1e-4; the local errors propagate).
-#: The space part, the difference to ``N - 2``, is an upper estimate of the run's modal error
-#: where the modes converge monotonically: 1.7-110x over it on those scenes (N at tol 1e-6
-#: against the converged route; the modes converge by 7-110x from N = 4 to 6, by only
-#: 1.8-2.7x per two modes beyond 6 on the step loads and the ejection, so a geometric
-#: extrapolation of the measured rate, ``g(N)^2 / (g(N - 2) - g(N))`` with ``g(N)`` the gap
-#: of N - 2 and N, underestimates the modal error of N = 8 there by 3-5x and is not used).
-#: The floor ``MODAL_SHARE tol`` keeps the rule from chasing N where the time error, which no
-#: N reduces, fills the budget (long runs). The rule before (gap <= 0.5 tol whatever the time
-#: error) ran N + 2 on scenes whose time error is small: on the ramp at 0.98 alpha_max N = 8
-#: where the modal error of N = 6 is 7e-6 lbar (gap 8.2e-4, time estimate 2e-5 at tol 1e-3).
+#: when ``gap(N - 2, N) <= max(MODAL_SHARE tol, tol - time_error_check)``, i.e. the modal
+#: error may use at least half of ``tol`` and whatever the measured time error leaves (both
+#: runs at ``time_tol_used``). The space part, the difference to ``N - 2``, is an upper
+#: estimate of the run's modal error where the modes converge monotonically: 1.7-110x over it
+#: on the five scenes of ``benchmarks.error_control`` (N at tol 1e-6 against the converged
+#: route; the modes converge by 7-110x from N = 4 to 6, by only 1.8-2.7x per two modes beyond
+#: 6 on the step loads and the ejection, so a geometric extrapolation of the measured rate,
+#: ``g(N)^2 / (g(N - 2) - g(N))`` with ``g(N)`` the gap of N - 2 and N, underestimates the
+#: modal error of N = 8 there by 3-5x and is not used). The floor ``MODAL_SHARE tol`` keeps
+#: the rule from chasing N where the time error fills the budget. (Until 2026-12-18 the time
+#: part was 3x the run's sum of local estimates, ``TIME_ERROR_FACTOR``; the measured check
+#: replaced it.)
 MODAL_SHARE = 0.5
-TIME_ERROR_FACTOR = 3.0
+#: The default path's global time check, run first, at ``N = MODES_START``: the run at ``tol``
+#: is compared with a run at ``tol / TIME_CHECK_RATIO``; where their largest exit/tip
+#: difference (``time_error_check``) exceeds ``TIME_SHARE tol`` the finer run becomes the
+#: candidate and is checked the same way, at most ``TIME_CHECK_MAX`` times. The modal selection
+#: then runs at the ``time_tol`` it settled on (``time_tol_used``), so that its gaps are modal,
+#: not time errors. Why: the local control bounds the error made per unit time, not its
+#: growth; where the motion is unstable (a snap-through after a fast ramp, an ejection) the
+#: errors made early are amplified, and the sum of the local estimates understates the global
+#: error by up to 100x (q 0.744, alpha 3.48 deg, lhat 1.13, c 0.05, p ramped to 0.752 in 2.34
+#: T0 then held, 5.35 T0: sum 5.6e-5, error 5.7e-3 at tol 1e-3; docs/dynamics.md, "The global
+#: time check"). The ratio 4 (not 10): the check's run is the cheapest that still sees
+#: three quarters of the coarse run's error; with 10 the default fell off the speed-vs-error
+#: front on the alpha_max ramp of tests/test_pareto.py (tol 1e-2 at 0.798x its work, same
+#: error).
+TIME_CHECK_RATIO = 4.0
+TIME_SHARE = 0.5
+TIME_CHECK_MAX = 3
 #: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.
 CONVERGED_TOL = 1e-7
 CONVERGED_MODES = 12
@@ -140,7 +152,22 @@ class SimulationResult:
         The error tolerance the run was controlled to [lbar] (None: fixed substeps).
     time_error_estimate : float
         Sum over the run of the integrator's local estimates of the exit/tip position error
-        [lbar] (step doubling; error-controlled runs only, NaN otherwise).
+        [lbar] (step doubling; error-controlled runs only, NaN otherwise). A local measure:
+        it does not see the growth of errors where the motion is unstable.
+    time_error_check : float
+        The default path's global time check (``n_modes=None`` with ``tol``): the largest
+        exit/tip difference [lbar] between the runs at ``time_tol_used`` and at
+        ``time_tol_used / TIME_CHECK_RATIO``, both at the first N of the selection
+        (``modes_tried[0]``): a measured estimate of the time error at that tolerance (the
+        finer run's error is ~4x smaller). At most ``TIME_SHARE tol`` unless
+        ``time_check_met`` is False. NaN where no check ran.
+    time_tol_used : float or None
+        The integrator tolerance of the returned run (and of the modal selection): ``tol``, or
+        ``tol / 4``, ``tol / 16``, ... where the global check tightened it.
+    time_check_met : bool
+        False when the check still exceeded ``TIME_SHARE tol`` after ``TIME_CHECK_MAX``
+        tightenings (the finest tolerance is used; ``time_error_check`` is the gap of the
+        last two, an upper estimate of the finer one's time error).
     modal_error_estimate : float
         Largest difference of the exit and tip positions [lbar] between the run at the chosen
         ``N`` and at ``N - 2`` (the a posteriori estimate of the modal truncation error that
@@ -180,6 +207,9 @@ class SimulationResult:
     time_error_estimate: float = float("nan")
     modal_error_estimate: float = float("nan")
     modes_tried: tuple = ()
+    time_error_check: float = float("nan")
+    time_tol_used: float | None = None
+    time_check_met: bool = True
     max_substeps_per_step: int = 0
     rejected_pairs: int = 0
 
@@ -296,13 +326,15 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
         Env step (``method="env"``/``"converged"``) or output interval
         (``method="reference"``) [T0], > 0.
     n_modes : int, optional
-        ``N`` in [1, 64]. Default (``method="env"``): chosen by the modal error estimate
-        (``N = 4, 6, ...`` until the largest difference ``g`` of the exit and tip positions
-        at ``N - 2`` and ``N`` over the run is at most ``max(MODAL_SHARE tol, tol -
-        TIME_ERROR_FACTOR time_error_estimate)``: half of ``tol``, or what the run's
-        measured time error leaves; ``N <= 12``; the run at ``N`` is returned, with ``g`` as
-        its ``modal_error_estimate``), or 3 with fixed substeps (``tol=None``); 12 for the
-        reference routes.
+        ``N`` in [1, 64]. Default (``method="env"``): first the global time check at ``N = 4``
+        (the run at ``tol`` against ``tol / 4``, tightened until they agree within
+        ``TIME_SHARE tol``: ``time_tol_used``, ``time_error_check``), then the modal selection
+        at that time tolerance (``N = 4, 6, ...`` until the largest difference ``g`` of the
+        exit and tip positions at ``N - 2`` and ``N`` over the run is at most
+        ``max(MODAL_SHARE tol, tol - time_error_check)``; ``N <= 12``; the run at ``N`` is
+        returned, with ``g`` as its ``modal_error_estimate``), or 3 with fixed substeps
+        (``tol=None``); 12 for the reference routes. With ``n_modes`` given, one run at
+        ``tol``, no check.
     method : {"env", "converged", "reference"}
         ``"env"``: the environments' Gauss integrator (error-controlled by default);
         ``"converged"``: the same integrator at ``tol = 1e-7`` and ``N = 12`` (the affordable
@@ -366,33 +398,52 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     if method in ("env", "converged"):
         settings["track_power"] = True
 
-        def run(N):
-            model = _m.make_model(N, n_quad, **settings)
+        def run(N, time_tol=None):
+            st = settings if time_tol is None else dict(settings, time_tol=time_tol)
+            model = _m.make_model(N, n_quad, **st)
             y0 = _initial(model, initial_state, lhat, N)
-            return _simulate_env(model, params, pf, af, y0, t_end, dt, progress, tol,
-                                 "env" if method == "env" else "converged")
+            res = _simulate_env(model, params, pf, af, y0, t_end, dt, progress, tol,
+                                "env" if method == "env" else "converged")
+            return _replace(res, time_tol_used=st.get("time_tol"))
 
         if not select_modes:
             return run(n_modes)
         if initial_state is not None:
             raise ValueError("the modal selection (n_modes=None with tol) starts from the "
                              "straight rod; give n_modes with an initial_state")
-        tried = [n_modes]
-        low = run(n_modes)
+        # 1. the global time check, at the first N: the run at tol against tol / 10 (and
+        #    tighter, TIME_CHECK_RATIO above); the modal selection then runs at the
+        #    time_tol it settles on, so that its gaps are not time errors
+        time_tol = tol
+        low = run(n_modes, time_tol)
         wall = low.wall_time
+        check, met = float("nan"), False
+        for _ in range(TIME_CHECK_MAX + 1):
+            finer_tol = max(time_tol / TIME_CHECK_RATIO, 1e-12)   # make_model's lower bound
+            finer = run(n_modes, finer_tol)
+            wall += finer.wall_time
+            check = _position_gap(low, finer)
+            if check <= TIME_SHARE * tol:
+                met = True
+                break
+            low, time_tol = finer, finer_tol   # not met after the last: the finest run
+        # 2. the modal selection at that time_tol
+        tried = [n_modes]
+        high, est = low, float("nan")
         while True:
             N = tried[-1] + MODES_STEP
-            high = run(N)
+            high = run(N, time_tol)
             wall += high.wall_time
             tried.append(N)
             est = _position_gap(low, high)
-            budget = max(MODAL_SHARE * tol, tol - TIME_ERROR_FACTOR * high.time_error_estimate)
+            budget = max(MODAL_SHARE * tol, tol - check)
             if est <= budget or N + MODES_STEP > MODES_MAX:
                 break
             low = high
-        # wall_time: all the runs of the selection
-        return _replace(high, modal_error_estimate=est, modes_tried=tuple(tried),
-                        wall_time=wall)
+        best = high
+        # wall_time: all the runs of the selection and of the check
+        return _replace(best, modal_error_estimate=est, modes_tried=tuple(tried),
+                        wall_time=wall, time_error_check=check, time_check_met=met)
     model = _m.make_model(n_modes, n_quad, **settings)
     y0 = _initial(model, initial_state, lhat, n_modes)
     ivp_method = check_choice("ivp_method", ivp_method, ("DOP853", "RK45", "Radau", "BDF",

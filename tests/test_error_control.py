@@ -135,8 +135,10 @@ def test_simulate_defaults_choose_n_and_report_estimates():
     assert r.tol == 1e-3 and r.modes_tried[0] == sim.MODES_START
     assert r.n_modes == r.modes_tried[-1]
     assert r.n_modes < sim.MODES_MAX     # the budget was met (not the largest N)
-    assert r.modal_error_estimate <= max(sim.MODAL_SHARE * r.tol,
-                                         r.tol - sim.TIME_ERROR_FACTOR * r.time_error_estimate)
+    # the global time check (at the first N): one run at tol / 10 was enough here
+    assert r.time_check_met and r.time_tol_used == r.tol
+    assert 0.0 <= r.time_error_check <= sim.TIME_SHARE * r.tol
+    assert r.modal_error_estimate <= max(sim.MODAL_SHARE * r.tol, r.tol - r.time_error_check)
     assert 0.0 <= r.time_error_estimate < r.tol
     fixed = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5,
                          settings={"substep_scale": 0.3})
@@ -167,12 +169,17 @@ def test_cli_tol_and_json_fields(tmp_path, capsys):
     assert rc == 2
 
 
+# a fast ramp (rate 0.32 / T0) to p = 0.752, then held: the rod goes deep (L = 0.29) and snaps
+# back out (unstable motion: errors made early grow ~e^(1.9 t)); found by a fresh-scene audit
+SNAP = (0.744, math.radians(3.4816), 1.1276, 0.05, 0.7524, 0.7524 / 0.3215, 5.35)
+
 # scene kinds for simulate at its defaults (tol 1e-3, N chosen), against method="converged"
 DEFAULT_SCENES = {
     "step_at_rest": (0.3, A20, 0.5, 0.0, 0.3, 0.0, 1.0),
     "step_heavy_damping_lhat0.05": (0.5, math.radians(10.0), 0.05, 0.5, 0.3, 0.0, 1.0),
     "ramp_to_0.98_insertion_then_ring": (0.3, A20, 0.5, 0.0, 0.98 / math.cos(A20), 2.0, 3.0),
     "ramp_0.98_alpha_max_lhat2": (0.3, 0.98 * ALPHA_MAX_03, 2.0, 0.0, 0.9, 2.0, 3.0),
+    "snap_after_fast_ramp": SNAP,
 }
 
 
@@ -203,3 +210,44 @@ def test_energy_is_conserved_over_200_periods_deep_in_the_sleeve_at_the_defaults
     E = (r.kinetic + r.potential)[hold]
     assert (1.0 - r.l_in).min() < 0.25          # deep in the sleeve
     assert (E.max() - E.min()) <= ERRCTL_ENERGY_SPREAD * r.kinetic[hold].max()
+
+
+@pytest.mark.slow
+def test_the_global_time_check_holds_the_tolerance_where_errors_grow():
+    """On the snap-through scene the local control alone ends 6.4x over tol (N = 8, tol
+    1e-3: 6.4e-3 lbar; 5.7x with the modal selection before the check): errors made before
+    the snap are amplified, and the sum of the local estimates sees 1/100 of it. The default
+    path's check (N = 4, tol against tol / 4) tightens the time tolerance until the two agree
+    within TIME_SHARE tol; then each of tol = 1e-2, 1e-3, 1e-4 is met within 3 tol, and the
+    reported estimates understate the error by at most that factor (measured: 2.4x at 1e-2,
+    over it at 1e-3 and 1e-4)."""
+    q, a, lh, c, pf, tr, T = SNAP
+    kw = dict(p=sim.ramp(pf, tr), t_end=T)
+    ref = sim.simulate(q, a, lh, c, method="converged", **kw)
+    local = sim.simulate(q, a, lh, c, tol=1e-3, n_modes=8, **kw)
+    assert sim.position_gap(local, ref) > ERRCTL_PROPORTIONALITY * 1e-3      # the defect
+    assert local.time_error_estimate < 1e-4      # the sum of local estimates does not see it
+    for tol in (1e-2, 1e-3, 1e-4):
+        res = sim.simulate(q, a, lh, c, tol=tol, **kw)
+        err = sim.position_gap(res, ref)
+        assert res.status == ref.status and res.time_check_met
+        assert err <= ERRCTL_PROPORTIONALITY * tol, (tol, err)
+        assert res.time_tol_used < tol           # the check tightened it
+        assert ERRCTL_PROPORTIONALITY * (res.time_error_check + res.modal_error_estimate) >= err
+
+
+def test_fresh_scene_audit_draws_reproducible_scenes_and_checks_one():
+    """benchmarks/fresh_scenes.py: the same seed draws the same scenes, an unknown kind is a
+    ValueError naming it, and one drawn scene (a ramp at 0.98 alpha_max, 0.3 s) is within tol
+    of the converged route at the defaults, with the same status."""
+    from benchmarks.fresh_scenes import KINDS, audit_scene, draw_scene
+
+    for kind in KINDS:
+        assert draw_scene(kind, np.random.default_rng(7)) == draw_scene(kind,
+                                                                         np.random.default_rng(7))
+    with pytest.raises(ValueError, match="kind"):
+        draw_scene("sideways", np.random.default_rng(7))
+    row = audit_scene(draw_scene("amax", np.random.default_rng(3)))
+    assert row["status"] == row["status_converged"]
+    assert row["error"] <= sim.DEFAULT_TOL and row["time_check_met"]
+    assert row["time_error_check"] <= sim.TIME_SHARE * sim.DEFAULT_TOL

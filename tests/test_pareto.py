@@ -7,8 +7,8 @@ modal error; the N-selected rows keep error <= 3 tol. With the N selection befor
 
 Cost here is deterministic (no timed test): Newton sweeps times ``(N + 1)^2`` (the work of one
 sweep grows with the modes; the verdicts below are the same with the exponent 0 or 3),
-summed over every run of a row's N selection (the lower N are rerun at fixed N: the same
-runs, bit for bit, as checked on the default's final one).
+summed over every run of a row's global time check and N selection (rerun at fixed N and
+tolerance: the same runs, bit for bit, as checked on the default's returned one).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from benchmarks.error_control import DEFAULT_LABEL, SCENES, _gap, pareto_check
-from dynamics.simulation import DEFAULT_TOL, ramp, simulate
+from dynamics.simulation import DEFAULT_TOL, TIME_CHECK_RATIO, ramp, simulate
 from tests.tolerances import ERRCTL_PROPORTIONALITY
 
 _SCENES = {s[0]: s[1:] for s in SCENES}
@@ -28,13 +28,25 @@ def _work(r):
 
 
 def _selection_work(args, kw, res, tol, check=False):
-    """Work of every run of the N selection that returned ``res`` (each N rerun at fixed N;
-    ``check``: rerun the final N too and check it is the same run)."""
+    """Work of every run that returned ``res``: the global time check at the first N (tol,
+    tol / 10, ... down to the run that verified ``time_tol_used``) and the N selection at
+    ``time_tol_used`` (each rerun at fixed N). ``check``: rerun the returned run too and
+    check it is the same run."""
+    used = res.time_tol_used
     if check:
-        again = simulate(*args, n_modes=res.n_modes, tol=tol, **kw)
+        again = simulate(*args, n_modes=res.n_modes, tol=used, **kw)
         assert np.array_equal(again.state, res.state)
-    return _work(res) + sum(_work(simulate(*args, n_modes=N, tol=tol, **kw))
+    work = _work(res) + sum(_work(simulate(*args, n_modes=N, tol=used, **kw))
                             for N in res.modes_tried[:-1])
+    t, n_runs = tol, 0
+    last = used / TIME_CHECK_RATIO if res.time_check_met else used
+    while t >= last * (1.0 - 1e-9):
+        if t != used:
+            work += _work(simulate(*args, n_modes=res.modes_tried[0], tol=t, **kw))
+        n_runs += 1
+        t = max(t / TIME_CHECK_RATIO, 1e-12)
+    assert n_runs >= 2                  # the check ran at least once
+    return work
 
 
 @pytest.mark.slow
