@@ -45,8 +45,14 @@ next step's predictor; ``nan`` = unknown).
 A step first tries a secant solve from the previous root with the cached slope (the exact
 tangent predictor, as ``f = 0`` at the old controls), accepted when it converges with a slope
 of the same sign within a factor 4 of the old one and a move of at most ``0.15`` in ``s``:
-about five residual evaluations, ~2 us. Anything else (large steps, the approach to a fold)
-goes through the homotopy above.
+about four residual evaluations and the tip state, ~1.65 us on a random load walk. Anything
+else (large steps, the approach to a fold) goes through the homotopy above. ``qs_step(...,
+fast=True)``, the quasi-static fidelity's path (envs/_kernels.py), computes the same
+equilibria to round-off in ~1.1 us: :func:`residual_fast` (four trigonometric calls instead
+of nine, no ``atan2``), :func:`_tip_state` likewise, and at a fixed tilt the analytic tangent
+in ``p`` as the secant's start (3.5 instead of 4.3 residuals per step); the default path stays
+bit-identical to :func:`dynamics._closed_form.load_residual` (the dynamic envs follow the
+oracle with it, so their trajectories do not move).
 
 Parameters ``(QS_N_PARAMS,) = (3,)``: ``[k_hat, lhat, min_outside_length]`` (:func:`make_params`).
 
@@ -72,7 +78,7 @@ import numba
 import numpy as np
 
 from . import _closed_form as cf
-from .elliptic import carlson_rf
+from .elliptic import carlson_rd, carlson_rf
 from .params import spring_stiffness_from_q
 from .validation import check_real
 
@@ -148,22 +154,102 @@ def residual(theta_l, alpha, k_hat, p):
 
 
 @numba.njit(cache=True)
-def _f(s, p, alpha, k_hat):
-    """The residual ``f`` at ``theta_l = s^2``."""
+def residual_fast(theta_l, alpha, k_hat, p):
+    """:func:`residual` to round-off (relative 1e-10 at ``pi - theta_l - alpha`` = 2e-7, where
+    ``D`` diverges; 1e-16 elsewhere), with four trigonometric calls instead of nine and no
+    ``atan2``: the half-angle sines and cosines of ``theta_l`` and
+    ``alpha``, the rest by the angle-addition formulas (``eta = sin(phi/2)``, ``k' =
+    cos(phi/2)``, ``phi = theta_l + alpha``), and the amplitude ``psi`` of the incomplete
+    integral by its sine and cosine, ``tan psi = cos_m / (k' sin_m)``, without ``atan2``."""
+    st = math.sin(0.5 * theta_l)
+    ct = math.cos(0.5 * theta_l)
+    sa2 = math.sin(0.5 * alpha)
+    ca2 = math.cos(0.5 * alpha)
+    ca = 1.0 - 2.0 * sa2 * sa2                   # cos(alpha)
+    sa = 2.0 * sa2 * ca2                         # sin(alpha)
+    eta = st * ca2 + ct * sa2                    # sin(phi / 2)
+    k_prime = ct * ca2 - st * sa2                # cos(phi / 2)
+    # sin(theta_l/2) sin(theta_l/2 + alpha) = (cos(alpha) - cos(phi)) / 2, no cancellation
+    g = max(st * (st * ca + ct * sa), 0.0)
+    lam = math.sqrt(k_hat * p)
+    out = lam * ((1.0 - p * ca) + 2.0 * p * g)   # lambda_hat (1 - p cos(phi))
+    if eta == 0.0:
+        return out - 0.5 * math.pi
+    # psi = atan2(cos_m, k' sin_m), cos_m = sqrt(g) / eta, sin_m = sin(alpha/2) / eta
+    x = k_prime * sa2
+    r2 = g + x * x
+    if r2 == 0.0:
+        return out
+    sin_psi = math.sqrt(g / r2)
+    cc = x * x / r2                              # cos(psi)^2
+    kp_s = k_prime * sin_psi
+    return out - sin_psi * carlson_rf(cc, cc + kp_s * kp_s, 1.0)
+
+
+@numba.njit(cache=True)
+def _f(s, p, alpha, k_hat, fast):
+    """The residual ``f`` at ``theta_l = s^2`` (``fast``: :func:`residual_fast`)."""
+    if fast:
+        return residual_fast(s * s, alpha, k_hat, p)
     return residual(s * s, alpha, k_hat, p)
 
 
 @numba.njit(cache=True)
-def _df(s, p, alpha, k_hat):
+def _df(s, p, alpha, k_hat, fast):
     """Central difference of ``f`` in ``s``."""
     h = 1e-7 * max(s, 1e-3)
     lo = max(s - h, 0.0)
-    return (_f(s + h, p, alpha, k_hat) - _f(lo, p, alpha, k_hat)) / (s + h - lo)
+    return (_f(s + h, p, alpha, k_hat, fast) - _f(lo, p, alpha, k_hat, fast)) / (s + h - lo)
 
 
 @numba.njit(cache=True)
-def qs_set_state(theta_l, p, alpha, k_hat, state):
-    """Fill ``state`` (8,) with the equilibrium at ``(theta_l, p, alpha)`` and its tip state."""
+def _tip_state(theta_l, alpha, k_hat, p):
+    """:func:`dynamics._closed_form.tip_state` (paper Eq. spostamentifinaliangolo) to round-off,
+    with the trigonometry of :func:`residual`: ``(l_eq, u1, u2, exit_curvature)``."""
+    lam = math.sqrt(k_hat * p)
+    st = math.sin(0.5 * theta_l)
+    ct = math.cos(0.5 * theta_l)
+    sa2 = math.sin(0.5 * alpha)
+    ca2 = math.cos(0.5 * alpha)
+    ca = 1.0 - 2.0 * sa2 * sa2
+    sa = 2.0 * sa2 * ca2
+    eta = st * ca2 + ct * sa2
+    k_prime = ct * ca2 - st * sa2
+    c = 1.0 - 2.0 * eta * eta                    # cos(theta_l + alpha)
+    g = max(st * (st * ca + ct * sa), 0.0)
+    l_eq = p * c
+    if lam == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    if eta == 0.0:   # the straight perfect rod: m = 0, K = E = pi/2
+        D = 0.5 * math.pi
+        dE = 0.5 * math.pi
+        cos_m = 1.0
+    else:
+        cos_m = math.sqrt(g) / eta
+        x = k_prime * sa2
+        r2 = g + x * x
+        if r2 == 0.0:
+            D = 0.0
+            dE = 0.0
+        else:
+            sin_psi = math.sqrt(g / r2)
+            cc = x * x / r2
+            kp_s = k_prime * sin_psi
+            delta = cc + kp_s * kp_s
+            D = sin_psi * carlson_rf(cc, delta, 1.0)
+            e2 = eta * eta
+            dE = (D - (e2 * sin_psi * sin_psi * sin_psi / 3.0) * carlson_rd(cc, delta, 1.0)
+                  - eta * sa2 * sin_psi)         # eta^2 sin_m sin(psi), sin_m = sa2 / eta
+    x_tip = (ca * (2.0 * dE - D) + 2.0 * eta * sa * cos_m) / lam
+    y_tip = (2.0 * eta * ca * cos_m + sa * (D - 2.0 * dE)) / lam
+    kappa0 = lam * math.sqrt(4.0 * g)            # lambda sqrt(2 (cos(alpha) - c))
+    return l_eq, x_tip - 1.0, y_tip, kappa0
+
+
+@numba.njit(cache=True)
+def qs_set_state(theta_l, p, alpha, k_hat, state, fast=False):
+    """Fill ``state`` (8,) with the equilibrium at ``(theta_l, p, alpha)`` and its tip state
+    (``fast``: by :func:`_tip_state`, else by :func:`dynamics._closed_form.tip_state`)."""
     state[QS_THETA] = theta_l
     state[QS_P] = p
     state[QS_ALPHA] = alpha
@@ -176,7 +262,10 @@ def qs_set_state(theta_l, p, alpha, k_hat, state):
         state[QS_SLOPE] = np.nan
         return
     state[QS_SLOPE] = np.nan
-    l_eq, u1, u2, kappa = cf.tip_state(theta_l, alpha, k_hat, p)
+    if fast:
+        l_eq, u1, u2, kappa = _tip_state(theta_l, alpha, k_hat, p)
+    else:
+        l_eq, u1, u2, kappa = cf.tip_state(theta_l, alpha, k_hat, p)
     state[QS_L] = l_eq
     state[QS_U1] = u1
     state[QS_U2] = u2
@@ -184,12 +273,12 @@ def qs_set_state(theta_l, p, alpha, k_hat, state):
 
 
 @numba.njit(cache=True)
-def _newton(s0, p, alpha, k_hat):
+def _newton(s0, p, alpha, k_hat, fast):
     """Newton on ``f(s) = 0`` from ``s0``; returns ``(s, ok)``; ok needs ``df/ds < 0``."""
     s = s0
     for it in range(12):
-        fv = _f(s, p, alpha, k_hat)
-        d = _df(s, p, alpha, k_hat)
+        fv = _f(s, p, alpha, k_hat, fast)
+        d = _df(s, p, alpha, k_hat, fast)
         if not (d < 0.0):
             return s, False
         step = fv / d
@@ -200,7 +289,7 @@ def _newton(s0, p, alpha, k_hat):
             return s, False
         if abs(s_new - s) <= _NEWTON_TOL * max(1.0, s_new):
             s = s_new
-            return s, _df(s, p, alpha, k_hat) < 0.0
+            return s, _df(s, p, alpha, k_hat, fast) < 0.0
         s = s_new
     return s, False
 
@@ -244,21 +333,21 @@ def _snap_search(theta0, p, alpha, k_hat):
 @numba.njit(cache=True)
 def stable_side(theta_l, p, alpha, k_hat):
     """``df/dtheta_l < 0`` at a root: the equilibrium is stable under load control."""
-    return _df(math.sqrt(theta_l), p, alpha, k_hat) < 0.0
+    return _df(math.sqrt(theta_l), p, alpha, k_hat, False) < 0.0
 
 
 @numba.njit(cache=True)
-def _secant(s0, slope0, p, alpha, k_hat):
+def _secant(s0, slope0, p, alpha, k_hat, fast):
     """Secant iteration for ``f(s) = 0`` at ``(p, alpha)`` from ``s0`` with first slope
     ``slope0``. Returns ``(s, slope, converged)``."""
-    fa = _f(s0, p, alpha, k_hat)
+    fa = _f(s0, p, alpha, k_hat, fast)
     if fa == 0.0:
         return s0, slope0, True
     sa = s0
     sb = s0 - fa / slope0
     if sb < 0.0:
         sb = 0.5 * s0
-    fb = _f(sb, p, alpha, k_hat)
+    fb = _f(sb, p, alpha, k_hat, fast)
     slope = slope0
     for it in range(12):
         if fb == 0.0:
@@ -276,15 +365,15 @@ def _secant(s0, slope0, p, alpha, k_hat):
         sb = sc
         if abs(sb - sa) <= _SECANT_STEP_TOL * max(1.0, sb):
             return sb, slope, True
-        fb = _f(sb, p, alpha, k_hat)
+        fb = _f(sb, p, alpha, k_hat, fast)
     return sb, slope, False
 
 
 @numba.njit(cache=True)
-def _finish(state, s, p, alpha, params, snapped, slope):
+def _finish(state, s, p, alpha, params, snapped, slope, fast):
     k_hat = params[0]
     lhat = params[1]
-    qs_set_state(s * s, p, alpha, k_hat, state)
+    qs_set_state(s * s, p, alpha, k_hat, state, fast)
     state[QS_SLOPE] = slope
     if state[QS_L] <= -lhat:
         return STATUS_EJECTED
@@ -294,7 +383,7 @@ def _finish(state, s, p, alpha, params, snapped, slope):
 
 
 @numba.njit(cache=True)
-def qs_step(state, p1, alpha1, params, info):
+def qs_step(state, p1, alpha1, params, info, fast=False):
     """Move the quasi-static rod to the controls ``(p1, alpha1)``, in place. Returns a status.
 
     Parameters
@@ -310,6 +399,14 @@ def qs_step(state, p1, alpha1, params, info):
     info : (4,) float64
         Receives ``[theta_before, p_at_snap, alpha_at_snap, theta_after]`` of the last snap
         (``nan`` if none).
+    fast : bool
+        The quasi-static fidelity's variant: :func:`residual_fast`, :func:`_tip_state` and the
+        analytic tangent predictor at a fixed tilt (1.1 us against 1.65 us per step on a
+        random load walk); the same equilibria to round-off, but not bit for bit. The default
+        (False) is the reference path that the dynamic envs follow for their oracle
+        observations and rewards: their trajectories, and so the shipped policies' training,
+        stay bit-identical (with the fast path the Restabilize config's seed 8 trained to
+        different weights; docs/envs.md).
     """
     for i in range(QS_N_INFO):
         info[i] = np.nan
@@ -329,7 +426,7 @@ def qs_step(state, p1, alpha1, params, info):
     if state[QS_L] <= -lhat:
         return STATUS_EJECTED
     if p1 == 0.0:  # unloaded: the straight rod (the only equilibrium at p = 0)
-        qs_set_state(0.0, 0.0, alpha1, k_hat, state)
+        qs_set_state(0.0, 0.0, alpha1, k_hat, state, fast)
         return STATUS_OK
     s = math.sqrt(th0)
     if p0 == 0.0 or th0 == 0.0:
@@ -337,26 +434,38 @@ def qs_step(state, p1, alpha1, params, info):
         # estimate theta_l ~ P_hat sin(alpha) / 2 is accurate, and continue from there
         th_guess = 0.5 * k_hat * p1 * math.sin(alpha1)
         if th_guess < 0.2:  # a small first load: the estimate is within a few per cent
-            s, ok = _newton(math.sqrt(th_guess), p1, alpha1, k_hat)
+            s, ok = _newton(math.sqrt(th_guess), p1, alpha1, k_hat, fast)
             if ok and s * s < 2.0 * th_guess + 0.01:
-                return _finish(state, s, p1, alpha1, params, False, _df(s, p1, alpha1, k_hat))
+                return _finish(state, s, p1, alpha1, params, False, _df(s, p1, alpha1, k_hat, fast),
+                               fast)
         p_start = min(p1, 1e-6)
-        s, ok = _newton(math.sqrt(0.5 * k_hat * p_start * math.sin(a0)), p_start, a0, k_hat)
+        s, ok = _newton(math.sqrt(0.5 * k_hat * p_start * math.sin(a0)), p_start, a0, k_hat,
+                        fast)
         if not ok:
             th, found = _snap_search(1e-12, p_start, a0, k_hat)
             s = math.sqrt(th)
         if p1 == p_start and alpha1 == a0:
-            return _finish(state, s, p1, alpha1, params, False, _df(s, p1, alpha1, k_hat))
+            return _finish(state, s, p1, alpha1, params, False, _df(s, p1, alpha1, k_hat, fast),
+                               fast)
         p0 = p_start
     else:
         slope0 = state[QS_SLOPE]
         if not slope0 < 0.0:
-            slope0 = _df(s, p0, a0, k_hat)
+            slope0 = _df(s, p0, a0, k_hat, fast)
         if slope0 < 0.0:
-            s_new, slope, ok = _secant(s, slope0, p1, alpha1, k_hat)
+            s_start = s
+            if fast and alpha1 == a0 and state[QS_L] > -lhat:
+                # the tangent predictor in p from the old root, analytic at a fixed tilt:
+                # df/dp = (lambda_hat / p)(1/2 - 3/2 l_eq) there (f = lambda_hat (1 - p c) - D,
+                # lambda_hat = sqrt(k_hat p), l_eq = p c); it saves the secant's first
+                # residual (measured: 4.0 -> 3.1 per step on a random load walk)
+                lam0 = math.sqrt(k_hat * p0)
+                f_p = lam0 / p0 * (0.5 - 1.5 * state[QS_L])
+                s_start = max(s - f_p * (p1 - p0) / slope0, 0.0)
+            s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
             if (ok and abs(s_new - s) <= _S_JUMP and slope < 0.0 and slope < 0.25 * slope0
                     and slope > 4.0 * slope0) or (ok and s_new == s):
-                return _finish(state, s_new, p1, alpha1, params, False, slope)
+                return _finish(state, s_new, p1, alpha1, params, False, slope, fast)
     snapped = False
     lam = 0.0
     dlam = 1.0
@@ -368,9 +477,9 @@ def qs_step(state, p1, alpha1, params, info):
         pl = p0 + lam * dp
         al = a0 + lam * da
         # tangent predictor ds/dlam = -f_lam / f_s
-        fs = _df(s, pl, al, k_hat)
+        fs = _df(s, pl, al, k_hat, fast)
         eps = 1e-7
-        fl = (_f(s, pl + eps * dp, al + eps * da, k_hat) - _f(s, pl, al, k_hat)) / eps
+        fl = (_f(s, pl + eps * dp, al + eps * da, k_hat, fast) - _f(s, pl, al, k_hat, fast)) / eps
         pred = -fl / fs if fs < 0.0 else 0.0
         lam_new = lam + dlam
         if lam_new >= 1.0 - 1e-15:
@@ -378,7 +487,7 @@ def qs_step(state, p1, alpha1, params, info):
         pn = p0 + lam_new * dp
         an = a0 + lam_new * da
         s_try = max(s + pred * (lam_new - lam), 0.0)
-        s_new, ok = _newton(s_try, pn, an, k_hat)
+        s_new, ok = _newton(s_try, pn, an, k_hat, fast)
         if ok and abs(s_new - s) <= _S_JUMP:
             s = s_new
             lam = lam_new
@@ -395,7 +504,7 @@ def qs_step(state, p1, alpha1, params, info):
         info[2] = an
         info[3] = th
         if not found:  # no equilibrium with theta_l > 0 left: fully inserted
-            qs_set_state(0.0, pn, an, k_hat, state)
+            qs_set_state(0.0, pn, an, k_hat, state, fast)
             return STATUS_FULLY_INSERTED
         s = math.sqrt(th)
         snapped = True
@@ -403,9 +512,10 @@ def qs_step(state, p1, alpha1, params, info):
         dlam = 1e-3
         l_now = pn * math.cos(th + an)
         if l_now <= -lhat:
-            qs_set_state(th, pn, an, k_hat, state)
+            qs_set_state(th, pn, an, k_hat, state, fast)
             return STATUS_EJECTED
-    return _finish(state, s, p1, alpha1, params, snapped, _df(s, p1, alpha1, k_hat))
+    return _finish(state, s, p1, alpha1, params, snapped, _df(s, p1, alpha1, k_hat, fast),
+                   fast)
 
 
 @numba.njit(cache=True, parallel=True)

@@ -727,7 +727,7 @@ def _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, str
     u2_old = q[qs.QS_U2]
     l_old = q[qs.QS_L]
     scr = episode[E_SCR0:E_SCR0 + 4]
-    status = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr)
+    status = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr, True)   # the fast path
     dt = consts[C_DT]
     delta = _qs_validity(consts, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
                          (q[qs.QS_U2] - u2_old) / dt)
@@ -886,7 +886,8 @@ def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs
         u1_old = qst[qs.QS_U1]
         u2_old = qst[qs.QS_U2]
         l_old = qst[qs.QS_L]
-        status = qs.qs_step(qst, p1, a1, consts[C_QSP0:C_QSP0 + 3], episode[E_SCR0:E_SCR0 + 4])
+        status = qs.qs_step(qst, p1, a1, consts[C_QSP0:C_QSP0 + 3], episode[E_SCR0:E_SCR0 + 4],
+                            True)          # the quasi-static fidelity's fast path
         delta = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
                              (qst[qs.QS_U2] - u2_old) / dt)
         if delta <= consts[C_VALIDITY_TOL] or status != qs.STATUS_OK:

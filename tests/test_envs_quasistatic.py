@@ -152,3 +152,42 @@ def test_bad_input():
     before = st.copy()
     assert qs.qs_step(st, -0.1, 0.3, qs.make_params(0.3), np.empty(4)) == qs.STATUS_INVALID_INPUT
     np.testing.assert_array_equal(st, before)
+
+
+def test_the_fast_path_is_the_reference_path_to_round_off():
+    """residual_fast and _tip_state (four trigonometric calls, no atan2) against the reference
+    residual and the oracle's tip state on random points; qs_step(fast=True) against the
+    default path along random load walks at three scenes (snaps and full insertion included):
+    the same statuses and equilibria. The default path is the closed form bit for bit."""
+    from tolerances import QS_FAST_RESIDUAL_REL, QS_FAST_WALK_THETA
+
+    rng = np.random.default_rng(11)
+    for _ in range(20000):
+        a = rng.uniform(1e-4, 1.5)
+        th = rng.uniform(0.0, math.pi - a)
+        k = rng.uniform(0.5, 20.0)
+        p = rng.uniform(1e-6, 2.0)
+        ref = qs.residual(th, a, k, p)
+        assert ref == cf.load_residual(th, a, k, p)
+        assert abs(qs.residual_fast(th, a, k, p) - ref) <= QS_FAST_RESIDUAL_REL * (1 + abs(ref))
+        fast_tip = np.array(qs._tip_state(th, a, k, p))
+        ref_tip = np.array(cf.tip_state(th, a, k, p))
+        assert np.all(np.abs(fast_tip - ref_tip) <= QS_FAST_RESIDUAL_REL * (1 + np.abs(ref_tip)))
+    info = np.zeros(qs.QS_N_INFO)
+    n_snaps = 0
+    for q, alpha_deg in [(0.3, 20.0), (0.3, 28.0), (0.7, 6.0)]:
+        a = math.radians(alpha_deg)
+        prm = qs.make_params(q, 0.5)
+        s_ref, s_fast = qs.initial_state(a), qs.initial_state(a)
+        p = 0.0
+        for _ in range(3000):
+            p = float(np.clip(p + rng.uniform(-1, 1) * 0.05, 0.0, 1.02 / math.cos(a)))
+            st_ref = qs.qs_step(s_ref, p, a, prm, info)
+            n_snaps += st_ref == qs.STATUS_SNAPPED
+            st_fast = qs.qs_step(s_fast, p, a, prm, info, True)
+            assert st_fast == st_ref
+            assert abs(s_fast[qs.QS_THETA] - s_ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+            assert abs(s_fast[qs.QS_L] - s_ref[qs.QS_L]) <= QS_FAST_WALK_THETA
+            if st_ref not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+                s_ref, s_fast, p = qs.initial_state(a), qs.initial_state(a), 0.0
+    assert n_snaps > 0          # the walks crossed folds

@@ -233,3 +233,9 @@ ENVERR_REFERENCE_CONVERGED = 5e-4
 #: mostly time-stepping error) and 2.4e-4 (q 0.2, alpha 30 deg, lhat 1); N = 4 is 4.3e-3 and
 #: 1.9e-3 off there.
 ENVSPACE_DEFAULT_VS_CONVERGED = 1e-3
+#: the quasi-static fidelity's fast path (qs_step(..., fast=True)) against the reference path:
+#: its residual and tip state agree to round-off except where D diverges (pi - theta_l - alpha
+#: ~ 1e-7: 1.3e-10 relative measured), and a random load walk of 3000 steps ends on the same
+#: equilibria (tip rotation) and statuses.
+QS_FAST_RESIDUAL_REL = 1e-9
+QS_FAST_WALK_THETA = 1e-10
