@@ -161,8 +161,19 @@ def test_cli_tol_and_json_fields(tmp_path, capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["tol"] == 1e-2 and d["modes"] == 4 and d["substeps"] >= d["steps"]
-    for key in ("time_error_estimate", "max_substeps_per_step", "rejected_pairs"):
+    for key in ("time_error_estimate", "time_error_check", "time_tol_used", "time_check_met",
+                "max_substeps_per_step", "rejected_pairs"):
         assert key in d
+    assert d["time_error_check"] is None and d["time_tol_used"] == 1e-2   # N given: no check
+    # the default path (no --modes): the global time check's fields, and one text line
+    rc = main(["simulate", "--q", "0.3", "--alpha-deg", "20", "--p-final", "0.3",
+               "--ramp-time", "1", "--t-end", "1", "--out", str(out), "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and d["time_check_met"] is True and d["time_tol_used"] <= d["tol"]
+    assert 0.0 <= d["time_error_check"] <= sim.TIME_SHARE * d["tol"]
+    rc = main(["simulate", "--q", "0.3", "--alpha-deg", "20", "--p-final", "0.3",
+               "--ramp-time", "1", "--t-end", "1", "--out", str(out)])
+    assert rc == 0 and "error estimates [lbar]: modes" in capsys.readouterr().out
     rc = main(["simulate", "--q", "0.3", "--alpha-deg", "20", "--p-final", "0.3",
                "--ramp-time", "1", "--t-end", "1", "--tol", "1e-2", "--substep-scale", "0.3",
                "--out", str(out)])
