@@ -65,17 +65,16 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--scenes", type=int, default=12)
     args = ap.parse_args(argv)
+    from benchmarks.error_proportionality import position_gap
+
     rng = np.random.default_rng(args.seed)
     n_over, n_same = 0, 0
     for k in range(args.scenes):
         kind, kw, acts = draw(rng, k)
         P, out, N = rollout(kw, acts)
         R, out_ref, _ = rollout(dict(kw, model="reference"), acts)
-        m = min(len(P), len(R)) - 1
-        err = 0.0
-        if m > 0:
-            err = float(np.max(np.maximum(np.abs(P[:m, 0] - R[:m, 0]),
-                                          np.hypot(P[:m, 1] - R[:m, 1], P[:m, 2] - R[:m, 2]))))
+        # over the common steps but the last (an ending step's state is at its event time)
+        err = position_gap(P, R, event=True) if min(len(P), len(R)) > 1 else 0.0
         n_over += err > 1e-3
         n_same += out == out_ref
         print(f"{kind:6s} q {kw['q']:.3f} alpha {math.degrees(kw['alpha']):5.2f} deg lhat "

@@ -154,36 +154,53 @@ def residual(theta_l, alpha, k_hat, p):
 
 
 @numba.njit(cache=True)
-def residual_fast(theta_l, alpha, k_hat, p):
-    """:func:`residual` to round-off (relative 1e-10 at ``pi - theta_l - alpha`` = 2e-7, where
-    ``D`` diverges; 1e-16 elsewhere), with four trigonometric calls instead of nine and no
-    ``atan2``: the half-angle sines and cosines of ``theta_l`` and
-    ``alpha``, the rest by the angle-addition formulas (``eta = sin(phi/2)``, ``k' =
-    cos(phi/2)``, ``phi = theta_l + alpha``), and the amplitude ``psi`` of the incomplete
-    integral by its sine and cosine, ``tan psi = cos_m / (k' sin_m)``, without ``atan2``."""
+def _half_angle_terms(theta_l, alpha):
+    """The trigonometry of the fast path from four calls, the half-angle sines and cosines of
+    ``theta_l`` and ``alpha``, by the angle-addition formulas: ``(cos(alpha), sin(alpha),
+    sin(alpha/2), eta = sin(phi/2), k' = cos(phi/2), g)``, ``phi = theta_l + alpha``, ``g =
+    sin(theta_l/2) sin(theta_l/2 + alpha) = (cos(alpha) - cos(phi)) / 2`` (no cancellation)."""
     st = math.sin(0.5 * theta_l)
     ct = math.cos(0.5 * theta_l)
     sa2 = math.sin(0.5 * alpha)
     ca2 = math.cos(0.5 * alpha)
-    ca = 1.0 - 2.0 * sa2 * sa2                   # cos(alpha)
-    sa = 2.0 * sa2 * ca2                         # sin(alpha)
-    eta = st * ca2 + ct * sa2                    # sin(phi / 2)
-    k_prime = ct * ca2 - st * sa2                # cos(phi / 2)
-    # sin(theta_l/2) sin(theta_l/2 + alpha) = (cos(alpha) - cos(phi)) / 2, no cancellation
+    ca = 1.0 - 2.0 * sa2 * sa2
+    sa = 2.0 * sa2 * ca2
+    eta = st * ca2 + ct * sa2
+    k_prime = ct * ca2 - st * sa2
     g = max(st * (st * ca + ct * sa), 0.0)
+    return ca, sa, sa2, eta, k_prime, g
+
+
+@numba.njit(cache=True)
+def _amplitude_terms(g, k_prime, sa2):
+    """The amplitude ``psi = atan2(cos_m, k' sin_m)`` of the incomplete integral, by its sine and
+    cosine (``cos_m = sqrt(g) / eta``, ``sin_m = sin(alpha/2) / eta``): ``(ok, sin(psi),
+    cos(psi)^2, delta)`` with ``delta = cos^2 psi + k'^2 sin^2 psi`` the Carlson argument;
+    ``ok`` False where ``psi`` is undefined (``g = k' sin(alpha/2) = 0``)."""
+    x = k_prime * sa2
+    r2 = g + x * x
+    if r2 == 0.0:
+        return False, 0.0, 0.0, 0.0
+    sin_psi = math.sqrt(g / r2)
+    cc = x * x / r2
+    kp_s = k_prime * sin_psi
+    return True, sin_psi, cc, cc + kp_s * kp_s
+
+
+@numba.njit(cache=True)
+def residual_fast(theta_l, alpha, k_hat, p):
+    """:func:`residual` to round-off (relative 1e-10 at ``pi - theta_l - alpha`` = 2e-7, where
+    ``D`` diverges; 1e-16 elsewhere), with four trigonometric calls instead of nine and no
+    ``atan2`` (:func:`_half_angle_terms`, :func:`_amplitude_terms`)."""
+    ca, sa, sa2, eta, k_prime, g = _half_angle_terms(theta_l, alpha)
     lam = math.sqrt(k_hat * p)
     out = lam * ((1.0 - p * ca) + 2.0 * p * g)   # lambda_hat (1 - p cos(phi))
     if eta == 0.0:
         return out - 0.5 * math.pi
-    # psi = atan2(cos_m, k' sin_m), cos_m = sqrt(g) / eta, sin_m = sin(alpha/2) / eta
-    x = k_prime * sa2
-    r2 = g + x * x
-    if r2 == 0.0:
+    ok, sin_psi, cc, delta = _amplitude_terms(g, k_prime, sa2)
+    if not ok:
         return out
-    sin_psi = math.sqrt(g / r2)
-    cc = x * x / r2                              # cos(psi)^2
-    kp_s = k_prime * sin_psi
-    return out - sin_psi * carlson_rf(cc, cc + kp_s * kp_s, 1.0)
+    return out - sin_psi * carlson_rf(cc, delta, 1.0)
 
 
 @numba.njit(cache=True)
@@ -205,18 +222,10 @@ def _df(s, p, alpha, k_hat, fast):
 @numba.njit(cache=True)
 def _tip_state(theta_l, alpha, k_hat, p):
     """:func:`dynamics._closed_form.tip_state` (paper Eq. spostamentifinaliangolo) to round-off,
-    with the trigonometry of :func:`residual`: ``(l_eq, u1, u2, exit_curvature)``."""
+    with the trigonometry of :func:`residual_fast`: ``(l_eq, u1, u2, exit_curvature)``."""
     lam = math.sqrt(k_hat * p)
-    st = math.sin(0.5 * theta_l)
-    ct = math.cos(0.5 * theta_l)
-    sa2 = math.sin(0.5 * alpha)
-    ca2 = math.cos(0.5 * alpha)
-    ca = 1.0 - 2.0 * sa2 * sa2
-    sa = 2.0 * sa2 * ca2
-    eta = st * ca2 + ct * sa2
-    k_prime = ct * ca2 - st * sa2
+    ca, sa, sa2, eta, k_prime, g = _half_angle_terms(theta_l, alpha)
     c = 1.0 - 2.0 * eta * eta                    # cos(theta_l + alpha)
-    g = max(st * (st * ca + ct * sa), 0.0)
     l_eq = p * c
     if lam == 0.0:
         return 0.0, 0.0, 0.0, 0.0
@@ -226,16 +235,11 @@ def _tip_state(theta_l, alpha, k_hat, p):
         cos_m = 1.0
     else:
         cos_m = math.sqrt(g) / eta
-        x = k_prime * sa2
-        r2 = g + x * x
-        if r2 == 0.0:
+        ok, sin_psi, cc, delta = _amplitude_terms(g, k_prime, sa2)
+        if not ok:
             D = 0.0
             dE = 0.0
         else:
-            sin_psi = math.sqrt(g / r2)
-            cc = x * x / r2
-            kp_s = k_prime * sin_psi
-            delta = cc + kp_s * kp_s
             D = sin_psi * carlson_rf(cc, delta, 1.0)
             e2 = eta * eta
             dE = (D - (e2 * sin_psi * sin_psi * sin_psi / 3.0) * carlson_rd(cc, delta, 1.0)
@@ -458,7 +462,7 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
                 # the tangent predictor in p from the old root, analytic at a fixed tilt:
                 # df/dp = (lambda_hat / p)(1/2 - 3/2 l_eq) there (f = lambda_hat (1 - p c) - D,
                 # lambda_hat = sqrt(k_hat p), l_eq = p c); it saves the secant's first
-                # residual (measured: 4.0 -> 3.1 per step on a random load walk)
+                # residual (measured: 4.3 -> 3.5 per step on a random load walk)
                 lam0 = math.sqrt(k_hat * p0)
                 f_p = lam0 / p0 * (0.5 - 1.5 * state[QS_L])
                 s_start = max(s - f_p * (p1 - p0) / slope0, 0.0)

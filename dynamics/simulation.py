@@ -411,8 +411,8 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
         if initial_state is not None:
             raise ValueError("the modal selection (n_modes=None with tol) starts from the "
                              "straight rod; give n_modes with an initial_state")
-        # 1. the global time check, at the first N: the run at tol against tol / 10 (and
-        #    tighter, TIME_CHECK_RATIO above); the modal selection then runs at the
+        # 1. the global time check, at the first N: the run at tol against
+        #    tol / TIME_CHECK_RATIO (and tighter, above); the modal selection then runs at the
         #    time_tol it settles on, so that its gaps are not time errors
         time_tol = tol
         low = run(n_modes, time_tol)
@@ -429,7 +429,6 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
             low, time_tol = finer, finer_tol   # not met after the last: the finest run
         # 2. the modal selection at that time_tol
         tried = [n_modes]
-        high, est = low, float("nan")
         while True:
             N = tried[-1] + MODES_STEP
             high = run(N, time_tol)
@@ -440,9 +439,8 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
             if est <= budget or N + MODES_STEP > MODES_MAX:
                 break
             low = high
-        best = high
         # wall_time: all the runs of the selection and of the check
-        return _replace(best, modal_error_estimate=est, modes_tried=tuple(tried),
+        return _replace(high, modal_error_estimate=est, modes_tried=tuple(tried),
                         wall_time=wall, time_error_check=check, time_check_met=met)
     model = _m.make_model(n_modes, n_quad, **settings)
     y0 = _initial(model, initial_state, lhat, n_modes)
