@@ -21,17 +21,28 @@ import numba
 import numpy as np
 
 __all__ = [
-    "carlson_rf", "carlson_rd", "ellip_f", "ellip_e", "ellip_k", "ellip_e_complete",
+    "carlson_rf", "carlson_rd", "carlson_rf_fast", "carlson_rd_fast", "carlson_rf_rd_fast",
+    "RF_ERRTOL", "RD_ERRTOL",
+    "RF_ERRTOL_FAST", "RD_ERRTOL_FAST", "ellip_f", "ellip_e", "ellip_k", "ellip_e_complete",
     "ellip_f_array", "ellip_e_array",
 ]
 
 
-@numba.njit(cache=True)
-def carlson_rf(x, y, z):
-    r"""Carlson's :math:`R_F(x, y, z) = \tfrac12\int_0^\infty [(t+x)(t+y)(t+z)]^{-1/2} dt`.
+#: Convergence tests of the duplication (largest relative deviation from the mean) after which
+#: the series is summed. The default ones leave a truncation error far below round-off
+#: (Carlson 1995, Eqs. (2.2), (2.14): at most ``r^6 / (4 (1 - r))`` for R_F, ``3 r^6 / (1 -
+#: r)^{3/2}`` for R_D: 2.5e-25 and 3e-24 at r = 1e-4); the fast ones (the quasi-static
+#: fidelity's fast path; Numerical Recipes' (3rd ed.) values) bound it by 6.1e-17 for R_F at
+#: 2.5e-3 and 3.4e-17 for R_D at 1.5e-3, under half an ulp, with one or two duplications
+#: fewer (each divides r by about 4).
+RF_ERRTOL = 1.0e-4
+RD_ERRTOL = 1.0e-4
+RF_ERRTOL_FAST = 2.5e-3
+RD_ERRTOL_FAST = 1.5e-3
 
-    ``x, y, z >= 0`` with at most one of them zero.
-    """
+
+@numba.njit(cache=True)
+def _rf(x, y, z, errtol):
     for _ in range(60):
         sx = math.sqrt(x)
         sy = math.sqrt(y)
@@ -44,7 +55,7 @@ def carlson_rf(x, y, z):
         dx = 1.0 - x / mean
         dy = 1.0 - y / mean
         dz = 1.0 - z / mean
-        if max(abs(dx), abs(dy), abs(dz)) < 1.0e-4:
+        if max(abs(dx), abs(dy), abs(dz)) < errtol:
             break
     e2 = dx * dy - dz * dz
     e3 = dx * dy * dz
@@ -52,11 +63,7 @@ def carlson_rf(x, y, z):
 
 
 @numba.njit(cache=True)
-def carlson_rd(x, y, z):
-    r"""Carlson's :math:`R_D(x, y, z) = \tfrac32\int_0^\infty (t+x)^{-1/2}(t+y)^{-1/2}(t+z)^{-3/2} dt`.
-
-    ``x, y >= 0`` (not both zero), ``z > 0``.
-    """
+def _rd(x, y, z, errtol):
     total = 0.0
     fac = 1.0
     for _ in range(60):
@@ -73,7 +80,7 @@ def carlson_rd(x, y, z):
         dx = (mean - x) / mean
         dy = (mean - y) / mean
         dz = (mean - z) / mean
-        if max(abs(dx), abs(dy), abs(dz)) < 1.0e-4:
+        if max(abs(dx), abs(dy), abs(dz)) < errtol:
             break
     ea = dx * dy
     eb = dz * dz
@@ -83,6 +90,79 @@ def carlson_rd(x, y, z):
     s = ed * (-3.0 / 14.0 + 9.0 / 88.0 * ed - 4.5 / 26.0 * dz * ee)
     s += dz * (ee / 6.0 + dz * (-9.0 / 22.0 * ec + dz * 3.0 / 26.0 * ea))
     return 3.0 * total + fac * (1.0 + s) / (mean * math.sqrt(mean))
+
+
+@numba.njit(cache=True)
+def carlson_rf(x, y, z):
+    r"""Carlson's :math:`R_F(x, y, z) = \tfrac12\int_0^\infty [(t+x)(t+y)(t+z)]^{-1/2} dt`.
+
+    ``x, y, z >= 0`` with at most one of them zero.
+    """
+    return _rf(x, y, z, RF_ERRTOL)
+
+
+@numba.njit(cache=True)
+def carlson_rd(x, y, z):
+    r"""Carlson's :math:`R_D(x, y, z) = \tfrac32\int_0^\infty (t+x)^{-1/2}(t+y)^{-1/2}(t+z)^{-3/2} dt`.
+
+    ``x, y >= 0`` (not both zero), ``z > 0``.
+    """
+    return _rd(x, y, z, RD_ERRTOL)
+
+
+@numba.njit(cache=True)
+def carlson_rf_fast(x, y, z):
+    """:func:`carlson_rf` with the looser convergence test :data:`RF_ERRTOL_FAST`: the same
+    value within a few ulp, one or two duplications fewer."""
+    return _rf(x, y, z, RF_ERRTOL_FAST)
+
+
+@numba.njit(cache=True)
+def carlson_rd_fast(x, y, z):
+    """:func:`carlson_rd` with the looser convergence test :data:`RD_ERRTOL_FAST`."""
+    return _rd(x, y, z, RD_ERRTOL_FAST)
+
+
+@numba.njit(cache=True)
+def carlson_rf_rd_fast(x, y, z):
+    """``(R_F(x, y, z), R_D(x, y, z))`` from one duplication sequence (the two share it),
+    continued until both fast convergence tests hold (:data:`RF_ERRTOL_FAST`,
+    :data:`RD_ERRTOL_FAST`): :func:`carlson_rf_fast` and :func:`carlson_rd_fast` within a few
+    ulp for about the cost of the second alone."""
+    total = 0.0
+    fac = 1.0
+    for _ in range(60):
+        sx = math.sqrt(x)
+        sy = math.sqrt(y)
+        sz = math.sqrt(z)
+        lam = sx * (sy + sz) + sy * sz
+        total += fac / (sz * (z + lam))
+        fac *= 0.25
+        x = 0.25 * (x + lam)
+        y = 0.25 * (y + lam)
+        z = 0.25 * (z + lam)
+        mean_d = 0.2 * (x + y + 3.0 * z)
+        dx = (mean_d - x) / mean_d
+        dy = (mean_d - y) / mean_d
+        dz = (mean_d - z) / mean_d
+        mean_f = (x + y + z) / 3.0
+        fx = 1.0 - x / mean_f
+        fy = 1.0 - y / mean_f
+        fz = 1.0 - z / mean_f
+        if (max(abs(dx), abs(dy), abs(dz)) < RD_ERRTOL_FAST
+                and max(abs(fx), abs(fy), abs(fz)) < RF_ERRTOL_FAST):
+            break
+    e2 = fx * fy - fz * fz
+    e3 = fx * fy * fz
+    rf = (1.0 + (e2 / 24.0 - 0.1 - 3.0 * e3 / 44.0) * e2 + e3 / 14.0) / math.sqrt(mean_f)
+    ea = dx * dy
+    eb = dz * dz
+    ec = ea - eb
+    ed = ea - 6.0 * eb
+    ee = ed + ec + ec
+    sd = ed * (-3.0 / 14.0 + 9.0 / 88.0 * ed - 4.5 / 26.0 * dz * ee)
+    sd += dz * (ee / 6.0 + dz * (-9.0 / 22.0 * ec + dz * 3.0 / 26.0 * ea))
+    return rf, 3.0 * total + fac * (1.0 + sd) / (mean_d * math.sqrt(mean_d))
 
 
 @numba.njit(cache=True)

@@ -48,9 +48,13 @@ of the same sign within a factor 4 of the old one and a move of at most ``0.15``
 about four residual evaluations and the tip state, ~1.65 us on a random load walk. Anything
 else (large steps, the approach to a fold) goes through the homotopy above. ``qs_step(...,
 fast=True)``, the quasi-static fidelity's path (envs/_kernels.py), computes the same
-equilibria to round-off in ~1.1 us: :func:`residual_fast` (four trigonometric calls instead
-of nine, no ``atan2``), :func:`_tip_state` likewise, and at a fixed tilt the analytic tangent
-in ``p`` as the secant's start (3.5 instead of 4.3 residuals per step); the default path stays
+equilibria to round-off in ~0.8 us: :func:`residual_fast` (four trigonometric calls instead
+of nine, no ``atan2``, Carlson's R_F with the fast convergence test of
+:mod:`dynamics.elliptic`), :func:`_tip_state` likewise (R_F and R_D from one duplication
+sequence), at a fixed tilt the analytic tangent in ``p``, taken in ``theta_l``, as the
+secant's start (3.6 residuals per step on a random load walk against 3.9 with the
+tangent in ``s`` and 4.4 with none; 3.4 on the second step from rest), and the first step from the straight rod by the secant from the
+small-load estimate (3.2 residuals instead of Newton's 8 to 14); the default path stays
 bit-identical to :func:`dynamics._closed_form.load_residual` (the dynamic envs follow the
 oracle with it, so their trajectories do not move).
 
@@ -78,7 +82,7 @@ import numba
 import numpy as np
 
 from . import _closed_form as cf
-from .elliptic import carlson_rd, carlson_rf
+from .elliptic import carlson_rd, carlson_rf, carlson_rf_fast, carlson_rf_rd_fast
 from .params import spring_stiffness_from_q
 from .validation import check_real
 
@@ -200,7 +204,7 @@ def residual_fast(theta_l, alpha, k_hat, p):
     ok, sin_psi, cc, delta = _amplitude_terms(g, k_prime, sa2)
     if not ok:
         return out
-    return out - sin_psi * carlson_rf(cc, delta, 1.0)
+    return out - sin_psi * carlson_rf_fast(cc, delta, 1.0)
 
 
 @numba.njit(cache=True)
@@ -240,9 +244,10 @@ def _tip_state(theta_l, alpha, k_hat, p):
             D = 0.0
             dE = 0.0
         else:
-            D = sin_psi * carlson_rf(cc, delta, 1.0)
+            rf, rd = carlson_rf_rd_fast(cc, delta, 1.0)
+            D = sin_psi * rf
             e2 = eta * eta
-            dE = (D - (e2 * sin_psi * sin_psi * sin_psi / 3.0) * carlson_rd(cc, delta, 1.0)
+            dE = (D - (e2 * sin_psi * sin_psi * sin_psi / 3.0) * rd
                   - eta * sa2 * sin_psi)         # eta^2 sin_m sin(psi), sin_m = sa2 / eta
     x_tip = (ca * (2.0 * dE - D) + 2.0 * eta * sa * cos_m) / lam
     y_tip = (2.0 * eta * ca * cos_m + sa * (D - 2.0 * dE)) / lam
@@ -344,7 +349,12 @@ def stable_side(theta_l, p, alpha, k_hat):
 def _secant(s0, slope0, p, alpha, k_hat, fast):
     """Secant iteration for ``f(s) = 0`` at ``(p, alpha)`` from ``s0`` with first slope
     ``slope0``. Returns ``(s, slope, converged)``."""
-    fa = _f(s0, p, alpha, k_hat, fast)
+    return _secant_from(s0, _f(s0, p, alpha, k_hat, fast), slope0, p, alpha, k_hat, fast)
+
+
+@numba.njit(cache=True)
+def _secant_from(s0, fa, slope0, p, alpha, k_hat, fast):
+    """:func:`_secant` with the residual ``fa = f(s0)`` already known."""
     if fa == 0.0:
         return s0, slope0, True
     sa = s0
@@ -404,9 +414,11 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
         Receives ``[theta_before, p_at_snap, alpha_at_snap, theta_after]`` of the last snap
         (``nan`` if none).
     fast : bool
-        The quasi-static fidelity's variant: :func:`residual_fast`, :func:`_tip_state` and the
-        analytic tangent predictor at a fixed tilt (1.1 us against 1.65 us per step on a
-        random load walk); the same equilibria to round-off, but not bit for bit. The default
+        The quasi-static fidelity's variant: :func:`residual_fast`, :func:`_tip_state`, the
+        analytic tangent predictor at a fixed tilt and the secant first step from rest (0.79
+        us against 1.49 us per step on a random load walk, 0.35 against 1.66 us for a first
+        step from rest; module docstring); the same equilibria to round-off (1e-12 relative
+        in the env's outputs), but not bit for bit. The default
         (False) is the reference path that the dynamic envs follow for their oracle
         observations and rewards: their trajectories, and so the shipped policies' training,
         stay bit-identical (with the fast path the Restabilize config's seed 8 trained to
@@ -437,6 +449,19 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
         # start from the straight rod at a tiny load, where the small-load cantilever
         # estimate theta_l ~ P_hat sin(alpha) / 2 is accurate, and continue from there
         th_guess = 0.5 * k_hat * p1 * math.sin(alpha1)
+        if fast and th_guess < 0.2:
+            # the fast path: the secant from the estimate with a one-sided difference slope
+            # that reuses the estimate's residual (about 3 residuals, against Newton's 3 per
+            # iteration and 2 for the final slope); its last chord is the slope kept for the
+            # next step's secant
+            s0 = math.sqrt(th_guess)
+            f0 = _f(s0, p1, alpha1, k_hat, True)
+            h = 1e-7 * max(s0, 1e-3)
+            d0 = (_f(s0 + h, p1, alpha1, k_hat, True) - f0) / h
+            if d0 < 0.0:
+                s, slope, ok = _secant_from(s0, f0, d0, p1, alpha1, k_hat, True)
+                if ok and slope < 0.0 and s * s < 2.0 * th_guess + 0.01:
+                    return _finish(state, s, p1, alpha1, params, False, slope, True)
         if th_guess < 0.2:  # a small first load: the estimate is within a few per cent
             s, ok = _newton(math.sqrt(th_guess), p1, alpha1, k_hat, fast)
             if ok and s * s < 2.0 * th_guess + 0.01:
@@ -462,10 +487,15 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
                 # the tangent predictor in p from the old root, analytic at a fixed tilt:
                 # df/dp = (lambda_hat / p)(1/2 - 3/2 l_eq) there (f = lambda_hat (1 - p c) - D,
                 # lambda_hat = sqrt(k_hat p), l_eq = p c); it saves the secant's first
-                # residual (measured: 4.3 -> 3.5 per step on a random load walk)
+                # residual
                 lam0 = math.sqrt(k_hat * p0)
                 f_p = lam0 / p0 * (0.5 - 1.5 * state[QS_L])
-                s_start = max(s - f_p * (p1 - p0) / slope0, 0.0)
+                # taken in theta_l = s^2 (linear in p near the straight rod, where s ~ sqrt(p)
+                # is not): theta_1 = theta_0 + 2 s ds/dp (p1 - p0). Residuals per step,
+                # measured (a random load walk at q 0.3, 20 deg / the second step from rest):
+                # no predictor 4.4 / 4.5, in s 3.9 / 4.2, in theta_l 3.6 / 3.4
+                th_start = s * s - 2.0 * s * f_p * (p1 - p0) / slope0
+                s_start = math.sqrt(th_start) if th_start > 0.0 else 0.0
             s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
             if (ok and abs(s_new - s) <= _S_JUMP and slope < 0.0 and slope < 0.25 * slope0
                     and slope > 4.0 * slope0) or (ok and s_new == s):

@@ -947,42 +947,72 @@ def step_auto(action, consts, episode, tab, bounds, xi, weights, integ, phi, dph
 # Each row loop is written once (a plain Python function over the batch's rows) and compiled
 # twice: with numba.prange in parallel for large batches, and in one thread for small ones,
 # where waking the worker threads costs more than the steps (same arguments, same results).
-def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, rewards, skip):
+@numba.njit(cache=True)
+def _skipped_row(b, fused, template, scene_tab, draws, consts, episode, tab, bounds, obs, info,
+                 outcome, rewards):
+    """A row the step loops do not step (``skip[b]``): reward 0 and, with ``fused``, the
+    autoreset (:func:`reset_drawn`, its return value into ``outcome[b]``). Returns 1 if the
+    row's new scene has no goal, else 0."""
+    rewards[b] = 0.0
+    if not fused:
+        return 0
+    o = reset_drawn(template, scene_tab, draws[b], consts[b], episode[b], tab, bounds, obs[b],
+                    info[b])
+    outcome[b] = o
+    return 1 if o != 0 else 0
+
+
+def _qs_rows(actions, consts, episode, tab, bounds, obs, info, outcome, rewards, skip, fused,
+             template, scene_tab, draws):
     """:func:`step_qs` over a batch: ``actions`` (B, 2), ``consts`` (B, NC), ``episode`` (B, NE),
     ``tab`` (2, nA, nP) shared, ``bounds`` (2, NO), ``obs`` (B, NO) float32, ``info`` (B, NI),
     ``outcome`` (B,) int64, ``rewards`` (B,) float64 (the step's ``info[b, I_REWARD]``,
     copied while the row is in cache: the vector env returns it); rows with ``skip[b]`` (B,)
-    bool are left alone, with reward 0."""
+    bool are not stepped, their reward 0: with ``fused`` they are reset here instead
+    (:func:`reset_drawn` from ``template``, ``scene_tab`` and their ``draws`` (B, n_draws), as
+    :func:`_reset_drawn_rows`: the autoreset in the step's own parallel loop, one thread wake-up
+    per vector step instead of two), else left alone. Returns the number of rows reset whose
+    scene has no goal (0)."""
+    failed = 0
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             outcome[b] = step_qs(actions[b], consts[b], episode[b], tab, bounds, obs[b], info[b])
             rewards[b] = info[b, I_REWARD]
         else:
-            rewards[b] = 0.0
+            failed += _skipped_row(b, fused, template, scene_tab, draws, consts, episode, tab,
+                                   bounds, obs, info, outcome, rewards)
+    return failed
 
 
 def _dyn_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
-              settings, work, obs, info, outcome, rewards, skip):
+              settings, work, obs, info, outcome, rewards, skip, fused, template, scene_tab,
+              draws):
     """:func:`step_dyn` over a batch (``work`` (B, W), one row per env; the other arguments
-    as :func:`_qs_rows`')."""
+    and the return value as :func:`_qs_rows`')."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    failed = 0
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             outcome[b] = step_dyn_model(actions[b], consts[b], episode[b], tab, bounds, model,
                                         work[b], obs[b], info[b])
             rewards[b] = info[b, I_REWARD]
         else:
-            rewards[b] = 0.0
+            failed += _skipped_row(b, fused, template, scene_tab, draws, consts, episode, tab,
+                                   bounds, obs, info, outcome, rewards)
+    return failed
 
 
 def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, dphi_exit, phi_tip,
-               settings, proj, work, obs, info, outcome, rewards, skip, prev_info):
+               settings, proj, work, obs, info, outcome, rewards, skip, fused, template,
+               scene_tab, draws, prev_info):
     """:func:`step_auto` over a batch (``work`` (B, W), one row per env; the other arguments
     as :func:`_qs_rows`'). The vector env writes ``info`` and ``prev_info`` (B, NI), its
     previous step's table, in turn; a quasistatic step leaves ``info[I_SADDLE]`` as the last
     dynamic step left it, so each row stepped first takes it from ``prev_info`` (the rows
-    skipped were reset, their info zeroed)."""
+    skipped were reset, their info zeroed). ``fused``, ``template``, ``scene_tab``, ``draws``
+    and the return value as :func:`_qs_rows`'."""
     model = RodModel(xi, weights, integ, phi, dphi_exit, phi_tip, settings)
+    failed = 0
     for b in numba.prange(actions.shape[0]):
         if not skip[b]:
             info[b, I_SADDLE] = prev_info[b, I_SADDLE]
@@ -990,7 +1020,9 @@ def _auto_rows(actions, consts, episode, tab, bounds, xi, weights, integ, phi, d
                                          proj, work[b], obs[b], info[b])
             rewards[b] = info[b, I_REWARD]
         else:
-            rewards[b] = 0.0
+            failed += _skipped_row(b, fused, template, scene_tab, draws, consts, episode, tab,
+                                   bounds, obs, info, outcome, rewards)
+    return failed
 
 
 def _reset_rows(mask, consts, episode, tab, bounds, obs, info, outcome):

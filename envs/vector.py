@@ -5,7 +5,11 @@ creates them (the kwargs are the single env's). Semantics are Gymnasium 1.x's
 ``AutoresetMode.NEXT_STEP``: the step on which a sub-env terminates or is truncated returns
 its last observation, reward and info; on the next call of ``step`` that sub-env is reset
 (its action ignored) and returns the first observation of the new episode with reward 0 and
-``terminated = truncated = False``. Truncation at ``max_episode_steps`` (from the
+``terminated = truncated = False``. That reset runs inside the step kernel's own parallel
+loop (the scene's uniform draws taken in Python first, from the sub-env's generator), so a
+vector step wakes numba's threads once, not twice (about 25 us a wake-up on the 2 shared
+cores: with the quasi-static fidelity's 0.3 us per rod-step that is 8 % of a 1024-rod step);
+with reset options or observation noise the reset stays a separate pass, as ``reset()``'s. Truncation at ``max_episode_steps`` (from the
 registration) is done here, since no ``TimeLimit`` wrapper applies to a vector env.
 
 Seeding: ``reset(seed=s)`` gives sub-env ``i`` the generator of a single env reset with
@@ -300,11 +304,7 @@ class RodSleeveVectorEnv(VectorEnv):
         parallel = n_rows >= _PARALLEL_FROM
         if not self._options:  # the fast path: draws in Python, the scene in the kernel
             if cfg.n_draws:
-                draws, rngs = self._draws, self._rngs
-                for i in rows.tolist():  # the numbers of rngs[i].random(n_draws), one by one
-                    rng = rngs[i]
-                    for k in self._n_draws:
-                        draws[i, k] = rng.random()
+                self._draw_rows(rows)
             reset = kernels.reset_drawn_parallel if parallel else kernels.reset_drawn_serial
             failed = reset(mask, cfg.consts_template, cfg.scene_goals, self._draws,
                            self._consts, self._episode, self._tab, self._bounds, self._obs,
@@ -328,6 +328,15 @@ class RodSleeveVectorEnv(VectorEnv):
         if self._noisy:
             for i in rows:
                 self._add_noise(i)
+
+    def _draw_rows(self, rows):
+        """The uniform draws of a new scene for ``rows`` (indices), each from its sub-env's
+        generator: the numbers of ``rngs[i].random(n_draws)``, one by one."""
+        draws, rngs = self._draws, self._rngs
+        for i in rows.tolist():
+            rng = rngs[i]
+            for k in self._n_draws:
+                draws[i, k] = rng.random()
 
     def _add_noise(self, i):
         """Observation noise of sub-env ``i`` from its own generator (as the single env)."""
@@ -404,7 +413,15 @@ class RodSleeveVectorEnv(VectorEnv):
             a = check_action(actions, self._act_shape)
             self._act[:, :self._act_shape[1]] = a
         self._rotate(keep_all=False)
-        if self._any_reset:
+        # the autoreset: in the step kernel's own loop (the scene drawn from the rows' draws,
+        # as _reset_rows' fast path) unless reset options or observation noise need Python
+        fused = self._any_reset and not self._options and not self._noisy
+        if fused:
+            if self.config.n_draws:
+                self._draw_rows(np.flatnonzero(ar))
+            if self._delay is not None:
+                self._delay[ar] = 0.0
+        elif self._any_reset:
             self._reset_rows(ar)
         if self._delay is not None:  # apply the actions given action_delay steps ago
             slot = self._delay_slot
@@ -414,14 +431,19 @@ class RodSleeveVectorEnv(VectorEnv):
             self._delay[ar, slot] = 0.0  # an autoreset step's action is ignored
             self._delay_slot = (slot + 1) % self.config.action_delay
         out = self._out
+        cfg = self.config
         if self._adaptive:  # with the previous step's info table (the sticky saddle column)
-            self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
-                              *self._model_args, self._obs, self._info, self._outcome,
-                              out.rewards, ar, self._bufs[1 - self._cur].info)
+            failed = self._step_kernel(
+                self._act, self._consts, self._episode, self._tab, self._bounds,
+                *self._model_args, self._obs, self._info, self._outcome, out.rewards, ar, fused,
+                cfg.consts_template, cfg.scene_goals, self._draws, self._bufs[1 - self._cur].info)
         else:
-            self._step_kernel(self._act, self._consts, self._episode, self._tab, self._bounds,
-                              *self._model_args, self._obs, self._info, self._outcome,
-                              out.rewards, ar)
+            failed = self._step_kernel(
+                self._act, self._consts, self._episode, self._tab, self._bounds,
+                *self._model_args, self._obs, self._info, self._outcome, out.rewards, ar, fused,
+                cfg.consts_template, cfg.scene_goals, self._draws)
+        if failed:  # not reached: EnvConfig refuses scenes without a goal
+            raise RuntimeError("a drawn scene has no goal")
         if self._noisy:
             for i in np.flatnonzero(~ar):
                 self._add_noise(i)

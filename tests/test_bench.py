@@ -274,3 +274,20 @@ def test_quick_bench_has_the_vector_batch_table(quick):
     assert "Vector env throughput against batch size" in page
     assert "CartPole-v1" in quick["stdout"]
 
+
+
+def test_qs_step_benchmark_times_both_paths(capsys):
+    """``python -m benchmarks.qs_step`` (docs/envs.md's table of the quasi-static step's
+    cost): both paths, every pattern, a positive time per call; bad counts are refused."""
+    from benchmarks import qs_step
+
+    res = qs_step.measure(calls=200, repeats=1)
+    assert set(res) == {"reference", "fast"}
+    for row in res.values():
+        assert set(row) == set(qs_step.PATTERNS)
+        assert all(0.0 < v < 1e4 for v in row.values())
+    assert qs_step.main(["--calls", "50", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "reference" in out and "fast" in out and "first and second step" in out
+    with pytest.raises(SystemExit):
+        qs_step.main(["--calls", "1"])

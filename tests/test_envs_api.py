@@ -106,6 +106,41 @@ def test_vector_env_equals_single_envs_with_autoreset(env_id, model, B):
     assert n_resets >= B  # autoreset exercised
 
 
+@pytest.mark.parametrize("extra,options", [
+    (dict(observation_noise=0.01), None),        # the autoreset as a separate pass (noise)
+    (dict(), {"alpha": 0.3}),                    # ... and with reset options
+    (dict(action_delay=1), None),                # in the step kernel, with a delay line
+])
+def test_vector_autoreset_paths_equal_single_envs(extra, options):
+    """The vector env resets finished rows inside the step kernel's loop unless reset options
+    or observation noise need Python: each path gives the single envs' outputs bit for bit
+    (17 rods: the parallel loop; quasistatic, so that episodes end and reset often)."""
+    B = 17
+    kw = dict(model="quasistatic", alpha_range=(0.2, 0.4), max_episode_steps=30, **extra)
+    vec = gymnasium.make_vec("RodSleeve/Restabilize-v0", num_envs=B,
+                             vectorization_mode="vector_entry_point", **kw)
+    singles = [gymnasium.make("RodSleeve/Restabilize-v0", **kw) for _ in range(B)]
+    o, _ = vec.reset(seed=5, options=options)
+    np.testing.assert_array_equal(o, np.array([e.reset(seed=5 + i, options=options)[0]
+                                               for i, e in enumerate(singles)]))
+    rng = np.random.default_rng(1)
+    done = [False] * B
+    n_resets = 0
+    for _ in range(60):
+        acts = rng.uniform(-0.2, 1.0, size=(B, 1)).astype(np.float32)
+        o, r, te, tr, _ = vec.step(acts)
+        for i, e in enumerate(singles):
+            if done[i]:
+                oi, ri, tei, tri = e.reset(options=options)[0], 0.0, False, False
+                n_resets += 1
+            else:
+                oi, ri, tei, tri, _ = e.step(acts[i])
+            done[i] = tei or tri
+            np.testing.assert_array_equal(oi, o[i])
+            assert (ri, tei, tri) == (r[i], te[i], tr[i])
+    assert n_resets >= 2 * B
+
+
 def test_nan_action_and_bad_shapes():
     env = gymnasium.make("RodSleeve/Restabilize-v0", model="quasistatic")
     env.reset(seed=0)

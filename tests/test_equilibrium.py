@@ -17,7 +17,7 @@ from dynamics.equilibrium import (alpha_max, alpha_max_fit, branch_curves, equil
                                   restabilizes, shape)
 from dynamics.params import spring_stiffness_from_q
 from tests import elastica_bvp
-from tests.tolerances import (ALPHA_MAX_RAD, CLOSED_FORM_VS_BVP, ELLIPTIC_REL,
+from tests.tolerances import (ALPHA_MAX_RAD, CARLSON_REL, CLOSED_FORM_VS_BVP, ELLIPTIC_REL,
                               FULL_INSERTION_ABS, MAX_DEFLECTION_LIMIT, PAPER_ALPHA_MAX_DEG,
                               PAPER_MAX_DEFLECTION, PAPER_Q_AT_PEAK, PATH_RESIDUAL_REL)
 
@@ -38,6 +38,30 @@ def test_carlson_elliptic_integrals_match_mpmath():
     phi, m = 0.516508372085995, 0.2170562075121522
     assert elliptic.ellip_e(phi, math.sqrt(m)) == pytest.approx(float(mp.ellipe(phi, m)),
                                                                rel=ELLIPTIC_REL)
+
+
+def test_carlson_rf_and_rd_to_a_few_ulp_with_the_default_and_the_fast_convergence_tests():
+    """R_F and R_D against mpmath's elliprf / elliprd: the default duplication, the fast one
+    (one or two duplications fewer: the quasi-static fidelity's fast path) and the fused pair,
+    on the kernels' arguments ``(cos^2 psi, Delta, 1)`` (one of them near zero included) and on
+    general ones over nine decades."""
+    rng = np.random.default_rng(2)
+    with mp.workdps(30):
+        for i in range(1500):
+            if i % 2:
+                x, y, z = rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0), 1.0
+                if i % 4 == 1:
+                    x *= 1e-8
+            else:
+                x, y, z = 10.0 ** rng.uniform(-8.0, 1.0, 3)
+            rf = float(mp.elliprf(x, y, z))
+            rd = float(mp.elliprd(x, y, z))
+            pair = elliptic.carlson_rf_rd_fast(x, y, z)
+            for got, ref in ((elliptic.carlson_rf(x, y, z), rf),
+                             (elliptic.carlson_rf_fast(x, y, z), rf), (pair[0], rf),
+                             (elliptic.carlson_rd(x, y, z), rd),
+                             (elliptic.carlson_rd_fast(x, y, z), rd), (pair[1], rd)):
+                assert abs(got - ref) <= CARLSON_REL * ref
 
 
 def test_addition_theorem_forms_of_D_and_dE():

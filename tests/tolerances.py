@@ -48,6 +48,10 @@ PATH_RESIDUAL_REL = 1e-10
 FULL_INSERTION_ABS = 1e-12
 #: Carlson elliptic integrals against scipy, relative.
 ELLIPTIC_REL = 1e-13
+#: Carlson's R_F and R_D themselves (default and fast convergence tests, and the fused pair)
+#: against mpmath at 30 digits, relative: a few ulp (measured 5.8e-16; a convergence test of
+#: 0.05 instead of 2.5e-3 leaves 4e-11).
+CARLSON_REL = 1e-15
 #: largest deflection at alpha_max as the limit of restabilizing paths from below.
 MAX_DEFLECTION_LIMIT = 1e-5
 
