@@ -132,6 +132,12 @@ STATUS_MESSAGES = {
 ALPHA_MIN = 1e-4
 
 _S_JUMP = 0.15          # largest accepted change of s = sqrt(theta_l) per homotopy step
+#: a secant step moving s by more than this against the tangent predictor's direction is
+#: taken for a jump across a fold (a load step of 0.09 at q 0.70, 5.65 deg > alpha_max: the
+#: secant from theta_l 0.41 landed on a disconnected pair of roots at 0.34, the homotopy
+#: finds the fold at p 0.368 and the snap); the step then goes through the homotopy. Fast
+#: path only (:func:`qs_step`)
+_S_FOLD_MOVE = 0.02
 _MIN_FRACTION = 1e-9    # a homotopy step this small that still fails is a fold
 _NEWTON_TOL = 1e-13     # on s
 _SECANT_STEP_TOL = 1e-8  # last secant step [s]: the error after it is ~ its 1.6th power
@@ -497,6 +503,16 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
                 th_start = s * s - 2.0 * s * f_p * (p1 - p0) / slope0
                 s_start = math.sqrt(th_start) if th_start > 0.0 else 0.0
             s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
+            if (fast and ok and alpha1 == a0 and abs(s_new - s) > _S_FOLD_MOVE
+                    and state[QS_L] > -lhat):
+                # a large move against the tangent's direction (df/dp analytic, as above):
+                # the secant may have jumped a fold to another branch; the homotopy decides
+                # (the fast path only: on the reference path this check also sends a few
+                # correct secant steps to the homotopy, whose root differs at 1e-13, and the
+                # dynamic envs' oracle must stay bit for bit)
+                f_p = math.sqrt(k_hat * p0) / p0 * (0.5 - 1.5 * state[QS_L])
+                if (s_new - s) * (f_p * (p1 - p0) / slope0) > 0.0:   # ds_pred = -f_p dp / f_s
+                    ok = False
             if (ok and abs(s_new - s) <= _S_JUMP and slope < 0.0 and slope < 0.25 * slope0
                     and slope > 4.0 * slope0) or (ok and s_new == s):
                 return _finish(state, s_new, p1, alpha1, params, False, slope, fast)

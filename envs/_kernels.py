@@ -605,8 +605,9 @@ def _accrue(episode, slot, amount):
 
 @numba.njit(cache=True)
 def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome, l_in, u1,
-                 u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic):
-    """Reward, success test, observation and info after the physics of one step."""
+                 u2, theta_tip, l_dot, u2_dot, deviation, settled, model_status, kinetic, omega2):
+    """Reward, success test, observation and info after the physics of one step (``omega2``:
+    the oracle's lowest ``omega^2`` at the new controls, ``table_lookup(tab, 0, ...)``)."""
     task = int(consts[C_TASK])
     dt = consts[C_DT]
     q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
@@ -618,7 +619,6 @@ def _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, ou
     episode[E_PRATE] = (p1 - p0) / dt
     episode[E_ARATE] = (a1 - a0) / dt
     episode[E_U2_ABS_MAX] = max(episode[E_U2_ABS_MAX], abs(u2))
-    omega2 = table_lookup(tab, 0, consts, a1, p1)
     # ---- success test (Restabilize, Tilt)
     if outcome == OUTCOME_RUNNING and _task_has_success(task):
         ok = (p1 >= consts[C_P_GOAL] * (1.0 - 1e-12) and abs(u2) <= consts[C_STRAIGHT_TOL]
@@ -711,11 +711,12 @@ def step_qs(action, consts, episode, tab, bounds, obs, info):
 
 @numba.njit(cache=True)
 def _qs_validity(consts, tab, a1, p1, du1, du2):
-    """``delta = |d(u1, u2)_eq/dt| / omega_1`` [lbar] (see :func:`step_qs`)."""
+    """``(delta, omega2)``: ``delta = |d(u1, u2)_eq/dt| / omega_1`` [lbar] (see
+    :func:`step_qs`), with the table's ``omega_1^2`` at ``(a1, p1)`` it used."""
     omega2 = table_lookup(tab, 0, consts, a1, p1)
     if omega2 > 0.0:
-        return math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2))
-    return np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0
+        return math.sqrt(du1 * du1 + du2 * du2) / (TWO_PI * math.sqrt(omega2)), omega2
+    return (np.inf if (du1 != 0.0 or du2 != 0.0) else 0.0), omega2
 
 
 @numba.njit(cache=True)
@@ -729,15 +730,15 @@ def _qs_physics(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, str
     scr = episode[E_SCR0:E_SCR0 + 4]
     status = qs.qs_step(q, p1, a1, consts[C_QSP0:C_QSP0 + 3], scr, True)   # the fast path
     dt = consts[C_DT]
-    delta = _qs_validity(consts, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
-                         (q[qs.QS_U2] - u2_old) / dt)
+    delta, omega2 = _qs_validity(consts, tab, a1, p1, (q[qs.QS_U1] - u1_old) / dt,
+                                 (q[qs.QS_U2] - u2_old) / dt)
     return _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status,
-                      u2_old, l_old, delta)
+                      u2_old, l_old, delta, omega2)
 
 
 @numba.njit(cache=True)
 def _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, strict, status, u2_old,
-               l_old, delta):
+               l_old, delta, omega2):
     q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     outcome = _qs_outcome(status)
     dt = consts[C_DT]
@@ -749,7 +750,7 @@ def _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, stri
     return _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
                         q[qs.QS_L], q[qs.QS_U1], q[qs.QS_U2], q[qs.QS_THETA],
                         (q[qs.QS_L] - l_old) / dt, (q[qs.QS_U2] - u2_old) / dt, dev, settled,
-                        status, 0.0)
+                        status, 0.0, omega2)
 
 
 @numba.njit(cache=True)
@@ -820,7 +821,8 @@ def _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a
     energies(y, 0.0, 0.0, consts[C_DYP0:C_DYP0 + 3], model, work, en)
     kin = en[0]  # kinetic energy [B/lbar]
     out = _finish_step(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, outcome,
-                       l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin)
+                       l_in, x_tip - 1.0, u2, th_tip, y[n], vy, dl + du, settled, status, kin,
+                       table_lookup(tab, 0, consts, a1, p1))
     info[I_SADDLE] = saddle
     info[I_DYNAMIC_ACTIVE] = 1.0
     return out
@@ -888,11 +890,11 @@ def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs
         l_old = qst[qs.QS_L]
         status = qs.qs_step(qst, p1, a1, consts[C_QSP0:C_QSP0 + 3], episode[E_SCR0:E_SCR0 + 4],
                             True)          # the quasi-static fidelity's fast path
-        delta = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
-                             (qst[qs.QS_U2] - u2_old) / dt)
+        delta, omega2 = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
+                                     (qst[qs.QS_U2] - u2_old) / dt)
         if delta <= consts[C_VALIDITY_TOL] or status != qs.STATUS_OK:
             out = _qs_finish(consts, episode, tab, bounds, obs, info, p0, p1, a0, a1, a2, False,
-                             status, u2_old, l_old, delta)
+                             status, u2_old, l_old, delta, omega2)
             info[I_DYNAMIC_ACTIVE] = 0.0
             info[I_SWITCHES] = episode[E_SWITCHES]
             return out
@@ -921,7 +923,7 @@ def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs
     u2_old = qst[qs.QS_U2]
     out = _dyn_physics(consts, episode, tab, bounds, model, work, obs, info, p0, p1, a0, a1, a2)
     episode[E_QS_DELTA] = _qs_validity(consts, tab, a1, p1, (qst[qs.QS_U1] - u1_old) / dt,
-                                   (qst[qs.QS_U2] - u2_old) / dt)
+                                       (qst[qs.QS_U2] - u2_old) / dt)[0]
     info[I_DYNAMIC_ACTIVE] = 1.0
     # settled long enough, and slow enough for the quasistatic model: hand back
     if info[I_DEVIATION] <= consts[C_SETTLE_TOL]:

@@ -191,3 +191,56 @@ def test_the_fast_path_is_the_reference_path_to_round_off():
             if st_ref not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
                 s_ref, s_fast, p = qs.initial_state(a), qs.initial_state(a), 0.0
     assert n_snaps > 0          # the walks crossed folds
+
+
+def _fine_steps(state, p1, p2, alpha, prm, info, n=100):
+    """The reference path from ``p1`` to ``p2`` in ``n`` small load steps: the continuation's
+    answer (a fold between them shows as a snap). Returns the status (``SNAPPED`` if any
+    small step snapped and none ended the run)."""
+    snapped = False
+    for p in np.linspace(p1, p2, n + 1)[1:]:
+        st = qs.qs_step(state, p, alpha, prm, info)
+        snapped |= st == qs.STATUS_SNAPPED
+        if st not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+            return st
+    return qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
+
+
+def test_the_fast_first_and_second_steps_follow_the_branch():
+    """The fast path's first step from the straight rod (the secant from the small-load
+    estimate, not Newton) and its second step (the tangent predictor in theta_l, the fold
+    check) on random scenes over the documented ranges (q, tilt up to 1.2 alpha_max, lhat,
+    loads up to full insertion, second load steps up to 0.1, twice the env's largest at the
+    default rate): the same status and equilibrium as 100 small steps of the reference path.
+
+    The reference path's single step misses one of these 3000 (q 0.70, 5.65 deg, p 0.349 ->
+    0.440: its secant lands on a disconnected pair of roots beyond a fold; docs/envs.md), none
+    at steps up to 0.05; it is left as it is, the dynamic envs' oracle, bit for bit."""
+    from dynamics.equilibrium import alpha_max
+    from tolerances import QS_FAST_WALK_THETA
+
+    rng = np.random.default_rng(23)
+    info = np.zeros(qs.QS_N_INFO)
+    n_secant_first = n_folds = 0
+    for _ in range(3000):
+        q = rng.uniform(0.02, 0.98)
+        a = rng.uniform(qs.ALPHA_MIN, min(1.2 * alpha_max(q).alpha_max, 1.5))
+        prm = qs.make_params(q, rng.uniform(0.0, 2.0))
+        p_full = 1.0 / math.cos(a)
+        p1 = rng.uniform(0.0, 1.0) ** 2 * p_full
+        p2 = float(np.clip(p1 + rng.uniform(-0.1, 0.1), 0.0, p_full))
+        n_secant_first += 0.5 * prm[0] * p1 * math.sin(a) < 0.2
+        ref, fast = qs.initial_state(a), qs.initial_state(a)
+        st_ref = qs.qs_step(ref, p1, a, prm, info)
+        st_fast = qs.qs_step(fast, p1, a, prm, info, True)
+        assert st_fast == st_ref, (q, a, p1)
+        if st_ref not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+            continue   # ejected or fully inserted: where it happened is not a state to compare
+        assert abs(fast[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+        st_ref = _fine_steps(ref, p1, p2, a, prm, info)
+        n_folds += st_ref == qs.STATUS_SNAPPED
+        st_fast = qs.qs_step(fast, p2, a, prm, info, True)
+        assert st_fast == st_ref, (q, a, p1, p2)
+        if st_ref in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+            assert abs(fast[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+    assert n_secant_first > 500 and n_folds >= 5   # both cases were met often enough
