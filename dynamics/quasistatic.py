@@ -44,9 +44,12 @@ next step's predictor; ``nan`` = unknown).
 
 A step first tries a secant solve from the previous root with the cached slope (the exact
 tangent predictor, as ``f = 0`` at the old controls), accepted when it converges with a slope
-of the same sign within a factor 4 of the old one and a move of at most ``0.15`` in ``s``:
-about four residual evaluations and the tip state, ~1.65 us on a random load walk. Anything
-else (large steps, the approach to a fold) goes through the homotopy above. ``qs_step(...,
+of the same sign within a factor 4 of the old one and a move of at most ``0.15`` in ``s``
+(and, at a fixed tilt, not a move of more than ``0.02`` against the analytic tangent's
+direction: a jump across a fold; on the reference path checked for load steps over 0.06 only,
+see ``_FOLD_CHECK_DP``): about four residual evaluations and the tip state, ~1.5 us on a
+random load walk. Anything else (large steps, the approach to a fold) goes through the
+homotopy above. ``qs_step(...,
 fast=True)``, the quasi-static fidelity's path (envs/_kernels.py), computes the same
 equilibria to round-off in ~0.8 us: :func:`residual_fast` (four trigonometric calls instead
 of nine, no ``atan2``, Carlson's R_F with the fast convergence test of
@@ -135,9 +138,13 @@ _S_JUMP = 0.15          # largest accepted change of s = sqrt(theta_l) per homot
 #: a secant step moving s by more than this against the tangent predictor's direction is
 #: taken for a jump across a fold (a load step of 0.09 at q 0.70, 5.65 deg > alpha_max: the
 #: secant from theta_l 0.41 landed on a disconnected pair of roots at 0.34, the homotopy
-#: finds the fold at p 0.368 and the snap); the step then goes through the homotopy. Fast
-#: path only (:func:`qs_step`)
+#: finds the fold at p 0.368 and the snap); the step then goes through the homotopy. On the
+#: reference path only for load steps larger than ``_FOLD_CHECK_DP``: 0.06, above the envs'
+#: largest at their default load rate (1 per T0 x 0.05 T0), where no single step of 3000
+#: random scenes jumped a fold, so that those envs' oracle stays bit for bit (the shipped
+#: policies were trained on it)
 _S_FOLD_MOVE = 0.02
+_FOLD_CHECK_DP = 0.06
 _MIN_FRACTION = 1e-9    # a homotopy step this small that still fails is a fold
 _NEWTON_TOL = 1e-13     # on s
 _SECANT_STEP_TOL = 1e-8  # last secant step [s]: the error after it is ~ its 1.6th power
@@ -503,13 +510,13 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
                 th_start = s * s - 2.0 * s * f_p * (p1 - p0) / slope0
                 s_start = math.sqrt(th_start) if th_start > 0.0 else 0.0
             s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
-            if (fast and ok and alpha1 == a0 and abs(s_new - s) > _S_FOLD_MOVE
-                    and state[QS_L] > -lhat):
+            if (ok and alpha1 == a0 and abs(s_new - s) > _S_FOLD_MOVE
+                    and (fast or abs(p1 - p0) > _FOLD_CHECK_DP) and state[QS_L] > -lhat):
                 # a large move against the tangent's direction (df/dp analytic, as above):
                 # the secant may have jumped a fold to another branch; the homotopy decides
-                # (the fast path only: on the reference path this check also sends a few
-                # correct secant steps to the homotopy, whose root differs at 1e-13, and the
-                # dynamic envs' oracle must stay bit for bit)
+                # (the reference path only for load steps over _FOLD_CHECK_DP: below it the
+                # check also sends a few correct secant steps to the homotopy, whose root
+                # differs at 1e-13, and the envs at the default load rate stay bit for bit)
                 f_p = math.sqrt(k_hat * p0) / p0 * (0.5 - 1.5 * state[QS_L])
                 if (s_new - s) * (f_p * (p1 - p0) / slope0) > 0.0:   # ds_pred = -f_p dp / f_s
                     ok = False

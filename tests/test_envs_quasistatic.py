@@ -206,16 +206,17 @@ def _fine_steps(state, p1, p2, alpha, prm, info, n=100):
     return qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
 
 
-def test_the_fast_first_and_second_steps_follow_the_branch():
+def test_the_first_and_second_steps_follow_the_branch():
     """The fast path's first step from the straight rod (the secant from the small-load
-    estimate, not Newton) and its second step (the tangent predictor in theta_l, the fold
-    check) on random scenes over the documented ranges (q, tilt up to 1.2 alpha_max, lhat,
-    loads up to full insertion, second load steps up to 0.1, twice the env's largest at the
-    default rate): the same status and equilibrium as 100 small steps of the reference path.
+    estimate, not Newton) and both paths' second step (the fast one with the tangent
+    predictor in theta_l; the fold check) on random scenes over the documented ranges (q,
+    tilt up to 1.2 alpha_max, lhat, loads up to full insertion, second load steps up to 0.1,
+    twice the env's largest at the default rate): the same status and equilibrium as 100
+    small steps of the reference path.
 
-    The reference path's single step misses one of these 3000 (q 0.70, 5.65 deg, p 0.349 ->
-    0.440: its secant lands on a disconnected pair of roots beyond a fold; docs/envs.md), none
-    at steps up to 0.05; it is left as it is, the dynamic envs' oracle, bit for bit."""
+    Without the fold check the reference path's single step misses one of these 3000 (q 0.70,
+    5.65 deg, p 0.349 -> 0.440: its secant lands on a disconnected pair of roots beyond a
+    fold; docs/envs.md)."""
     from dynamics.equilibrium import alpha_max
     from tolerances import QS_FAST_WALK_THETA
 
@@ -237,10 +238,13 @@ def test_the_fast_first_and_second_steps_follow_the_branch():
         if st_ref not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
             continue   # ejected or fully inserted: where it happened is not a state to compare
         assert abs(fast[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+        single = ref.copy()
+        st_single = qs.qs_step(single, p2, a, prm, info)
         st_ref = _fine_steps(ref, p1, p2, a, prm, info)
         n_folds += st_ref == qs.STATUS_SNAPPED
         st_fast = qs.qs_step(fast, p2, a, prm, info, True)
-        assert st_fast == st_ref, (q, a, p1, p2)
+        assert st_fast == st_ref and st_single == st_ref, (q, a, p1, p2)
         if st_ref in (qs.STATUS_OK, qs.STATUS_SNAPPED):
             assert abs(fast[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+            assert abs(single[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
     assert n_secant_first > 500 and n_folds >= 5   # both cases were met often enough
