@@ -49,17 +49,17 @@ of the same sign within a factor 4 of the old one and a move of at most ``0.15``
 direction: a jump across a fold; on the reference path checked for load steps over 0.06 only,
 see ``_FOLD_CHECK_DP``): about four residual evaluations and the tip state, ~1.5 us on a
 random load walk. Anything else (large steps, the approach to a fold) goes through the
-homotopy above. ``qs_step(...,
-fast=True)``, the quasi-static fidelity's path (envs/_kernels.py), computes the same
-equilibria to round-off in ~0.8 us: :func:`residual_fast` (four trigonometric calls instead
-of nine, no ``atan2``, Carlson's R_F with the fast convergence test of
-:mod:`dynamics.elliptic`), :func:`_tip_state` likewise (R_F and R_D from one duplication
-sequence), at a fixed tilt the analytic tangent in ``p``, taken in ``theta_l``, as the
-secant's start (3.6 residuals per step on a random load walk against 3.9 with the
-tangent in ``s`` and 4.4 with none; 3.4 on the second step from rest), and the first step from the straight rod by the secant from the
-small-load estimate (3.2 residuals instead of Newton's 8 to 14); the default path stays
-bit-identical to :func:`dynamics._closed_form.load_residual` (the dynamic envs follow the
-oracle with it, so their trajectories do not move).
+homotopy above. ``qs_step(..., fast=True)``, the quasi-static fidelity's path
+(envs/_kernels.py), computes the same equilibria to round-off in ~0.8 us:
+:func:`residual_fast` (four trigonometric calls instead of nine, no ``atan2``, Carlson's R_F
+with the fast convergence test of :mod:`dynamics.elliptic`), :func:`_tip_state` likewise (R_F
+and R_D from one duplication sequence), at a fixed tilt the analytic tangent in ``p``, taken
+in ``theta_l``, as the secant's start (3.6 residuals per step on a random load walk against
+3.9 with the tangent in ``s`` and 4.4 with none; 3.4 on the second step from rest), and the
+first step from the straight rod by the secant from the small-load estimate (3.2 residuals
+instead of Newton's 8 to 14); the default path stays bit-identical to
+:func:`dynamics._closed_form.load_residual` (the dynamic envs follow the oracle with it, so
+their trajectories do not move).
 
 Parameters ``(QS_N_PARAMS,) = (3,)``: ``[k_hat, lhat, min_outside_length]`` (:func:`make_params`).
 

@@ -9,8 +9,9 @@ its last observation, reward and info; on the next call of ``step`` that sub-env
 loop (the scene's uniform draws taken in Python first, from the sub-env's generator), so a
 vector step wakes numba's threads once, not twice (about 25 us a wake-up on the 2 shared
 cores: with the quasi-static fidelity's 0.3 us per rod-step that is 8 % of a 1024-rod step);
-with reset options or observation noise the reset stays a separate pass, as ``reset()``'s. Truncation at ``max_episode_steps`` (from the
-registration) is done here, since no ``TimeLimit`` wrapper applies to a vector env.
+with reset options or observation noise the reset stays a separate pass, as ``reset()``'s.
+Truncation at ``max_episode_steps`` (from the registration) is done here, since no
+``TimeLimit`` wrapper applies to a vector env.
 
 Seeding: ``reset(seed=s)`` gives sub-env ``i`` the generator of a single env reset with
 seed ``s + i`` (as ``SyncVectorEnv`` does), and each sub-env draws its scenes from its own
