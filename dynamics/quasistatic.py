@@ -496,7 +496,7 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
             slope0 = _df(s, p0, a0, k_hat, fast)
         if slope0 < 0.0:
             s_start = s
-            if fast and alpha1 == a0 and state[QS_L] > -lhat:
+            if fast and state[QS_L] > -lhat:
                 # the tangent predictor in p from the old root, analytic at a fixed tilt:
                 # df/dp = (lambda_hat / p)(1/2 - 3/2 l_eq) there (f = lambda_hat (1 - p c) - D,
                 # lambda_hat = sqrt(k_hat p), l_eq = p c); it saves the secant's first
@@ -508,6 +508,16 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
                 # measured (a random load walk at q 0.3, 20 deg / the second step from rest):
                 # no predictor 4.4 / 4.5, in s 3.9 / 4.2, in theta_l 3.6 / 3.4
                 th_start = s * s - 2.0 * s * f_p * (p1 - p0) / slope0
+                if alpha1 != a0:
+                    # and in alpha: df/dalpha = df/dtheta_l + 1/(2 sqrt(g)) at a fixed
+                    # theta_l (g = sin(theta_l/2) sin(theta_l/2 + alpha) = (eta cos m)^2:
+                    # alpha moves eta and m, and dD/dm = -1/cos(alpha/2) at a fixed eta);
+                    # residuals per step on a random (p, alpha) walk (q 0.3, 15-30 deg, tilt
+                    # steps up to 0.5 deg): 4.0 -> 3.3; 1.48 -> 1.41 us
+                    g0 = math.sin(0.5 * th0) * math.sin(0.5 * th0 + a0)
+                    if g0 > 0.0:
+                        f_th = slope0 / (2.0 * s)
+                        th_start -= (f_th + 0.5 / math.sqrt(g0)) * (alpha1 - a0) / f_th
                 s_start = math.sqrt(th_start) if th_start > 0.0 else 0.0
             s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
             if (ok and alpha1 == a0 and abs(s_new - s) > _S_FOLD_MOVE

@@ -193,6 +193,70 @@ def test_the_fast_path_is_the_reference_path_to_round_off():
     assert n_snaps > 0          # the walks crossed folds
 
 
+def test_the_tilt_derivative_of_the_residual():
+    """The identity the fast predictor uses when the tilt moves: at a fixed theta_l,
+    df/dalpha = df/dtheta_l + 1/(2 sqrt(g)), g = sin(theta_l/2) sin(theta_l/2 + alpha),
+    against central differences of the reference residual (1e-6 steps: 8e-9 measured)."""
+    rng = np.random.default_rng(4)
+    h = 1e-6
+    for _ in range(2000):
+        a = rng.uniform(0.01, 1.2)
+        th = rng.uniform(0.01, math.pi - a - 0.05)
+        k, p = rng.uniform(1.0, 20.0), rng.uniform(0.05, 1.5)
+        f_a = (qs.residual(th, a + h, k, p) - qs.residual(th, a - h, k, p)) / (2 * h)
+        f_t = (qs.residual(th + h, a, k, p) - qs.residual(th - h, a, k, p)) / (2 * h)
+        g = math.sin(th / 2) * math.sin(th / 2 + a)
+        assert abs(f_t + 0.5 / math.sqrt(g) - f_a) <= 1e-7 * (1 + abs(f_a))
+
+
+def test_the_fast_path_follows_the_reference_path_when_the_tilt_moves():
+    """Random walks in load and tilt (the Tilt task's controls: load steps up to 0.05, tilt
+    steps up to 10 deg/T0 x 0.05 T0), where the fast path's predictor also uses the analytic
+    df/dalpha = df/dtheta_l + 1/(2 sqrt(g)): the same statuses and equilibria as the
+    reference path, across alpha_max (snaps and ejections included). Where the two differ,
+    200 small steps of the reference path decide: the fast path must agree with them (one
+    step of these 9000 differs: at q 0.5, 18.3 deg, p 0.282 -> 0.329, the fast path finds a
+    small snap, theta_l 0.97 -> 1.19, that the small steps find too and the reference path's
+    homotopy steps over; both end on the same equilibrium)."""
+    from tolerances import QS_FAST_WALK_THETA
+
+    rng = np.random.default_rng(12)
+    info = np.zeros(qs.QS_N_INFO)
+    n_snaps = n_decided = 0
+    for q, lo, hi in [(0.3, 15.0, 30.0), (0.7, 2.0, 8.0), (0.5, 5.0, 20.0)]:
+        prm = qs.make_params(q, 0.5)
+        a = math.radians(0.5 * (lo + hi))
+        s_ref, s_fast = qs.initial_state(a), qs.initial_state(a)
+        p = 0.0
+        for _ in range(3000):
+            p0, a0, before = p, a, s_ref.copy()
+            p = float(np.clip(p + rng.uniform(-1, 1) * 0.05, 0.0, 1.02 / math.cos(a)))
+            a = float(np.clip(a + rng.uniform(-1, 1) * math.radians(0.5), math.radians(lo),
+                              math.radians(hi)))
+            st_ref = qs.qs_step(s_ref, p, a, prm, info)
+            n_snaps += st_ref == qs.STATUS_SNAPPED
+            st_fast = qs.qs_step(s_fast, p, a, prm, info, True)
+            if st_fast != st_ref:
+                n_decided += 1
+                snapped = False
+                for lam in np.linspace(0.0, 1.0, 201)[1:]:
+                    st = qs.qs_step(before, p0 + lam * (p - p0), a0 + lam * (a - a0), prm,
+                                    info)
+                    snapped |= st == qs.STATUS_SNAPPED
+                    if st not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+                        break
+                if st in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+                    st = qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
+                assert st_fast == st
+                assert abs(before[qs.QS_THETA] - s_fast[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+            if st_ref in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+                assert abs(s_fast[qs.QS_THETA] - s_ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
+                assert abs(s_fast[qs.QS_L] - s_ref[qs.QS_L]) <= QS_FAST_WALK_THETA
+            else:
+                s_ref, s_fast, p = qs.initial_state(a), qs.initial_state(a), 0.0
+    assert n_snaps > 0 and n_decided <= 3
+
+
 def _fine_steps(state, p1, p2, alpha, prm, info, n=100):
     """The reference path from ``p1`` to ``p2`` in ``n`` small load steps: the continuation's
     answer (a fold between them shows as a snap). Returns the status (``SNAPPED`` if any
