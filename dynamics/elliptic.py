@@ -42,46 +42,43 @@ RD_ERRTOL_FAST = 1.5e-3
 
 
 @numba.njit(cache=True)
-def _rf(x, y, z, errtol):
-    for _ in range(60):
-        sx = math.sqrt(x)
-        sy = math.sqrt(y)
-        sz = math.sqrt(z)
-        lam = sx * (sy + sz) + sy * sz
-        x = 0.25 * (x + lam)
-        y = 0.25 * (y + lam)
-        z = 0.25 * (z + lam)
-        mean = (x + y + z) / 3.0
-        dx = 1.0 - x / mean
-        dy = 1.0 - y / mean
-        dz = 1.0 - z / mean
-        if max(abs(dx), abs(dy), abs(dz)) < errtol:
-            break
+def _duplicate(x, y, z):
+    """One step of Carlson's duplication: ``(x', y', z', d)`` with ``u' = (u + lambda) / 4``,
+    ``lambda = sqrt(x y) + sqrt(x z) + sqrt(y z)``, and ``d = sqrt(z) (z + lambda)`` (R_D's
+    term of this step is ``1 / d``)."""
+    sx = math.sqrt(x)
+    sy = math.sqrt(y)
+    sz = math.sqrt(z)
+    lam = sx * (sy + sz) + sy * sz
+    return 0.25 * (x + lam), 0.25 * (y + lam), 0.25 * (z + lam), sz * (z + lam)
+
+
+@numba.njit(cache=True)
+def _rf_deviations(x, y, z):
+    """``(A, 1 - x/A, 1 - y/A, 1 - z/A)``, ``A = (x + y + z) / 3`` (R_F's mean)."""
+    mean = (x + y + z) / 3.0
+    return mean, 1.0 - x / mean, 1.0 - y / mean, 1.0 - z / mean
+
+
+@numba.njit(cache=True)
+def _rd_deviations(x, y, z):
+    """``(A, (A - x)/A, (A - y)/A, (A - z)/A)``, ``A = (x + y + 3 z) / 5`` (R_D's mean)."""
+    mean = 0.2 * (x + y + 3.0 * z)
+    return mean, (mean - x) / mean, (mean - y) / mean, (mean - z) / mean
+
+
+@numba.njit(cache=True)
+def _rf_series(mean, dx, dy, dz):
+    """R_F from the converged duplication: the series to degree 5 (Carlson 1995, Eq. (2.2))."""
     e2 = dx * dy - dz * dz
     e3 = dx * dy * dz
     return (1.0 + (e2 / 24.0 - 0.1 - 3.0 * e3 / 44.0) * e2 + e3 / 14.0) / math.sqrt(mean)
 
 
 @numba.njit(cache=True)
-def _rd(x, y, z, errtol):
-    total = 0.0
-    fac = 1.0
-    for _ in range(60):
-        sx = math.sqrt(x)
-        sy = math.sqrt(y)
-        sz = math.sqrt(z)
-        lam = sx * (sy + sz) + sy * sz
-        total += fac / (sz * (z + lam))
-        fac *= 0.25
-        x = 0.25 * (x + lam)
-        y = 0.25 * (y + lam)
-        z = 0.25 * (z + lam)
-        mean = 0.2 * (x + y + 3.0 * z)
-        dx = (mean - x) / mean
-        dy = (mean - y) / mean
-        dz = (mean - z) / mean
-        if max(abs(dx), abs(dy), abs(dz)) < errtol:
-            break
+def _rd_series(mean, dx, dy, dz, total, fac):
+    """R_D from the converged duplication: ``3 total`` (the steps' terms) plus ``fac`` times
+    the series to degree 5 (Carlson 1995, Eq. (2.14))."""
     ea = dx * dy
     eb = dz * dz
     ec = ea - eb
@@ -90,6 +87,30 @@ def _rd(x, y, z, errtol):
     s = ed * (-3.0 / 14.0 + 9.0 / 88.0 * ed - 4.5 / 26.0 * dz * ee)
     s += dz * (ee / 6.0 + dz * (-9.0 / 22.0 * ec + dz * 3.0 / 26.0 * ea))
     return 3.0 * total + fac * (1.0 + s) / (mean * math.sqrt(mean))
+
+
+@numba.njit(cache=True)
+def _rf(x, y, z, errtol):
+    for _ in range(60):
+        x, y, z, _d = _duplicate(x, y, z)
+        mean, dx, dy, dz = _rf_deviations(x, y, z)
+        if max(abs(dx), abs(dy), abs(dz)) < errtol:
+            break
+    return _rf_series(mean, dx, dy, dz)
+
+
+@numba.njit(cache=True)
+def _rd(x, y, z, errtol):
+    total = 0.0
+    fac = 1.0
+    for _ in range(60):
+        x, y, z, d = _duplicate(x, y, z)
+        total += fac / d
+        fac *= 0.25
+        mean, dx, dy, dz = _rd_deviations(x, y, z)
+        if max(abs(dx), abs(dy), abs(dz)) < errtol:
+            break
+    return _rd_series(mean, dx, dy, dz, total, fac)
 
 
 @numba.njit(cache=True)
@@ -132,37 +153,15 @@ def carlson_rf_rd_fast(x, y, z):
     total = 0.0
     fac = 1.0
     for _ in range(60):
-        sx = math.sqrt(x)
-        sy = math.sqrt(y)
-        sz = math.sqrt(z)
-        lam = sx * (sy + sz) + sy * sz
-        total += fac / (sz * (z + lam))
+        x, y, z, d = _duplicate(x, y, z)
+        total += fac / d
         fac *= 0.25
-        x = 0.25 * (x + lam)
-        y = 0.25 * (y + lam)
-        z = 0.25 * (z + lam)
-        mean_d = 0.2 * (x + y + 3.0 * z)
-        dx = (mean_d - x) / mean_d
-        dy = (mean_d - y) / mean_d
-        dz = (mean_d - z) / mean_d
-        mean_f = (x + y + z) / 3.0
-        fx = 1.0 - x / mean_f
-        fy = 1.0 - y / mean_f
-        fz = 1.0 - z / mean_f
+        mean_d, dx, dy, dz = _rd_deviations(x, y, z)
+        mean_f, fx, fy, fz = _rf_deviations(x, y, z)
         if (max(abs(dx), abs(dy), abs(dz)) < RD_ERRTOL_FAST
                 and max(abs(fx), abs(fy), abs(fz)) < RF_ERRTOL_FAST):
             break
-    e2 = fx * fy - fz * fz
-    e3 = fx * fy * fz
-    rf = (1.0 + (e2 / 24.0 - 0.1 - 3.0 * e3 / 44.0) * e2 + e3 / 14.0) / math.sqrt(mean_f)
-    ea = dx * dy
-    eb = dz * dz
-    ec = ea - eb
-    ed = ea - 6.0 * eb
-    ee = ed + ec + ec
-    sd = ed * (-3.0 / 14.0 + 9.0 / 88.0 * ed - 4.5 / 26.0 * dz * ee)
-    sd += dz * (ee / 6.0 + dz * (-9.0 / 22.0 * ec + dz * 3.0 / 26.0 * ea))
-    return rf, 3.0 * total + fac * (1.0 + sd) / (mean_d * math.sqrt(mean_d))
+    return _rf_series(mean_f, fx, fy, fz), _rd_series(mean_d, dx, dy, dz, total, fac)
 
 
 @numba.njit(cache=True)

@@ -359,6 +359,14 @@ def stable_side(theta_l, p, alpha, k_hat):
 
 
 @numba.njit(cache=True)
+def _load_slope(k_hat, p, l_eq):
+    """``df/dp`` at a root, at fixed ``theta_l`` and tilt: ``(lambda_hat / p)(1/2 - 3/2 l_eq)``
+    (``f = lambda_hat (1 - p c) - D``, ``lambda_hat = sqrt(k_hat p)``, ``l_eq = p c``; ``D``
+    does not depend on ``p``)."""
+    return math.sqrt(k_hat * p) / p * (0.5 - 1.5 * l_eq)
+
+
+@numba.njit(cache=True)
 def _secant(s0, slope0, p, alpha, k_hat, fast):
     """Secant iteration for ``f(s) = 0`` at ``(p, alpha)`` from ``s0`` with first slope
     ``slope0``. Returns ``(s, slope, converged)``."""
@@ -497,12 +505,9 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
         if slope0 < 0.0:
             s_start = s
             if fast and state[QS_L] > -lhat:
-                # the tangent predictor in p from the old root, analytic at a fixed tilt:
-                # df/dp = (lambda_hat / p)(1/2 - 3/2 l_eq) there (f = lambda_hat (1 - p c) - D,
-                # lambda_hat = sqrt(k_hat p), l_eq = p c); it saves the secant's first
-                # residual
-                lam0 = math.sqrt(k_hat * p0)
-                f_p = lam0 / p0 * (0.5 - 1.5 * state[QS_L])
+                # the tangent predictor in p from the old root (df/dp analytic,
+                # :func:`_load_slope`); it saves the secant's first residual
+                f_p = _load_slope(k_hat, p0, state[QS_L])
                 # taken in theta_l = s^2 (linear in p near the straight rod, where s ~ sqrt(p)
                 # is not): theta_1 = theta_0 + 2 s ds/dp (p1 - p0). Residuals per step,
                 # measured (a random load walk at q 0.3, 20 deg / the second step from rest):
@@ -522,12 +527,12 @@ def qs_step(state, p1, alpha1, params, info, fast=False):
             s_new, slope, ok = _secant(s_start, slope0, p1, alpha1, k_hat, fast)
             if (ok and alpha1 == a0 and abs(s_new - s) > _S_FOLD_MOVE
                     and (fast or abs(p1 - p0) > _FOLD_CHECK_DP) and state[QS_L] > -lhat):
-                # a large move against the tangent's direction (df/dp analytic, as above):
+                # a large move against the tangent's direction (df/dp: :func:`_load_slope`):
                 # the secant may have jumped a fold to another branch; the homotopy decides
                 # (the reference path only for load steps over _FOLD_CHECK_DP: below it the
                 # check also sends a few correct secant steps to the homotopy, whose root
                 # differs at 1e-13, and the envs at the default load rate stay bit for bit)
-                f_p = math.sqrt(k_hat * p0) / p0 * (0.5 - 1.5 * state[QS_L])
+                f_p = _load_slope(k_hat, p0, state[QS_L])
                 if (s_new - s) * (f_p * (p1 - p0) / slope0) > 0.0:   # ds_pred = -f_p dp / f_s
                     ok = False
             if (ok and abs(s_new - s) <= _S_JUMP and slope < 0.0 and slope < 0.25 * slope0

@@ -193,6 +193,19 @@ def test_the_fast_path_is_the_reference_path_to_round_off():
     assert n_snaps > 0          # the walks crossed folds
 
 
+def _fine_steps(state, p1, p2, a1, a2, prm, info, n=100):
+    """The reference path from ``(p1, a1)`` to ``(p2, a2)`` in ``n`` small steps along the
+    line: the continuation's answer (a fold between them shows as a snap). Returns the status
+    (``SNAPPED`` if any small step snapped and none ended the run)."""
+    snapped = False
+    for lam in np.linspace(0.0, 1.0, n + 1)[1:]:
+        st = qs.qs_step(state, p1 + lam * (p2 - p1), a1 + lam * (a2 - a1), prm, info)
+        snapped |= st == qs.STATUS_SNAPPED
+        if st not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
+            return st
+    return qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
+
+
 def test_the_tilt_derivative_of_the_residual():
     """The identity the fast predictor uses when the tilt moves: at a fixed theta_l,
     df/dalpha = df/dtheta_l + 1/(2 sqrt(g)), g = sin(theta_l/2) sin(theta_l/2 + alpha),
@@ -238,16 +251,7 @@ def test_the_fast_path_follows_the_reference_path_when_the_tilt_moves():
             st_fast = qs.qs_step(s_fast, p, a, prm, info, True)
             if st_fast != st_ref:
                 n_decided += 1
-                snapped = False
-                for lam in np.linspace(0.0, 1.0, 201)[1:]:
-                    st = qs.qs_step(before, p0 + lam * (p - p0), a0 + lam * (a - a0), prm,
-                                    info)
-                    snapped |= st == qs.STATUS_SNAPPED
-                    if st not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
-                        break
-                if st in (qs.STATUS_OK, qs.STATUS_SNAPPED):
-                    st = qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
-                assert st_fast == st
+                assert st_fast == _fine_steps(before, p0, p, a0, a, prm, info, 200)
                 assert abs(before[qs.QS_THETA] - s_fast[qs.QS_THETA]) <= QS_FAST_WALK_THETA
             if st_ref in (qs.STATUS_OK, qs.STATUS_SNAPPED):
                 assert abs(s_fast[qs.QS_THETA] - s_ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
@@ -255,19 +259,6 @@ def test_the_fast_path_follows_the_reference_path_when_the_tilt_moves():
             else:
                 s_ref, s_fast, p = qs.initial_state(a), qs.initial_state(a), 0.0
     assert n_snaps > 0 and n_decided <= 3
-
-
-def _fine_steps(state, p1, p2, alpha, prm, info, n=100):
-    """The reference path from ``p1`` to ``p2`` in ``n`` small load steps: the continuation's
-    answer (a fold between them shows as a snap). Returns the status (``SNAPPED`` if any
-    small step snapped and none ended the run)."""
-    snapped = False
-    for p in np.linspace(p1, p2, n + 1)[1:]:
-        st = qs.qs_step(state, p, alpha, prm, info)
-        snapped |= st == qs.STATUS_SNAPPED
-        if st not in (qs.STATUS_OK, qs.STATUS_SNAPPED):
-            return st
-    return qs.STATUS_SNAPPED if snapped else qs.STATUS_OK
 
 
 def test_the_first_and_second_steps_follow_the_branch():
@@ -304,7 +295,7 @@ def test_the_first_and_second_steps_follow_the_branch():
         assert abs(fast[qs.QS_THETA] - ref[qs.QS_THETA]) <= QS_FAST_WALK_THETA
         single = ref.copy()
         st_single = qs.qs_step(single, p2, a, prm, info)
-        st_ref = _fine_steps(ref, p1, p2, a, prm, info)
+        st_ref = _fine_steps(ref, p1, p2, a, a, prm, info)
         n_folds += st_ref == qs.STATUS_SNAPPED
         st_fast = qs.qs_step(fast, p2, a, prm, info, True)
         assert st_fast == st_ref and st_single == st_ref, (q, a, p1, p2)
