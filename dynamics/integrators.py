@@ -84,7 +84,9 @@ from . import model as _m
 from .model import (N_PARAMS, N_SETTINGS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SET_MAX_NEWTON,
                     SET_MAX_SUBSTEPS, SET_MIN_OUTSIDE, SET_NEWTON_TOL, SET_SUBSTEP_SCALE,
                     SET_TIME_TOL, SET_TRACK_POWER, _NODE_ROWS, _lu_factor, _lu_solve,
-                    energies, mass_and_stiffness, residual, tip_position)
+                    energies, mass_and_stiffness, tip_position)
+from .model_outputs import _energies_arrays
+from .model_residual import _node_rows, _residual_arrays
 from .validation import check_real
 
 __all__ = [
@@ -244,32 +246,48 @@ def _gauss_solve(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work, 
     converged = False
     err_prev = 1e300
     iters = 0
+    # what the stage residuals take, made once per solve rather than per call: the loads and
+    # the tilt's cosine and sine at the two stages, the model's arrays, the views
+    ts = (t + _C1 * h) / dt
+    P1 = k * (p0 + (p1 - p0) * ts)
+    a_st = alpha0 + (alpha1 - alpha0) * ts
+    ca1 = math.cos(a_st)
+    sa1 = math.sin(a_st)
+    ts = (t + _C2 * h) / dt
+    P2 = k * (p0 + (p1 - p0) * ts)
+    a_st = alpha0 + (alpha1 - alpha0) * ts
+    ca2 = math.cos(a_st)
+    sa2 = math.sin(a_st)
+    xi = model.xi
+    wq = model.weights
+    S = model.integ
+    phi = model.phi
+    nw = _node_rows(work, phi.shape[1])
+    Q1 = Q[0]
+    Q2 = Q[1]
+    U1 = U[0]
+    U2 = U[1]
+    Z1 = Z[0]
+    Z2 = Z[1]
+    F1 = F[:n]
+    F2 = F[n:]
     for it in range(max_newton):
         iters = it + 1
         bad = False
         for s in range(2):
             if s == 0:
-                cs = _C1
-                b1 = _B11
-                b2 = _B12
-                a1 = _A11
-                a2 = _A12
+                cs, b1, b2, a1, a2 = _C1, _B11, _B12, _A11, _A12
+                Qs, Us, Zs, Fs, Ps, cas, sas = Q1, U1, Z1, F1, P1, ca1, sa1
             else:
-                cs = _C2
-                b1 = _B21
-                b2 = _B22
-                a1 = _A21
-                a2 = _A22
+                cs, b1, b2, a1, a2 = _C2, _B21, _B22, _A21, _A22
+                Qs, Us, Zs, Fs, Ps, cas, sas = Q2, U2, Z2, F2, P2, ca2, sa2
             for i in range(n):
                 Q[s, i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
                 U[s, i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
             if not (Q[s, 0] < 1.0 - 0.25 * lmin):
                 bad = True
                 break
-            ts = (t + cs * h) / dt
-            residual(Q[s], U[s], Z[s], k * (p0 + (p1 - p0) * ts),
-                     alpha0 + (alpha1 - alpha0) * ts, params, model, work,
-                     F[s * n:(s + 1) * n])
+            _residual_arrays(Qs, Us, Zs, Ps, cas, sas, params, xi, wq, S, phi, nw, Fs)
         if bad:
             break
         for i in range(m2):
@@ -628,26 +646,19 @@ def _point_status(q0, u0, lhat, lmin):
 
 
 @numba.njit(cache=True)
-def _position_difference(qa, qb, model, work, tip_a, tip_b):
-    """``max(|l_a - l_b|, |tip_a - tip_b|)`` [lbar]: the exit and tip position difference of
-    two coordinate vectors (the tip by :func:`dynamics.model.tip_position`)."""
-    tip_position(qa, model, work, tip_a)
-    tip_position(qb, model, work, tip_b)
-    dx = tip_a[0] - tip_b[0]
-    dy = tip_a[1] - tip_b[1]
-    return max(abs(qa[0] - qb[0]), math.sqrt(dx * dx + dy * dy))
-
-
-@numba.njit(cache=True)
-def _total_energy(q, u, P, alpha, params, model, work, qs, en):
+def _total_energy(q, u, P, alpha, params, xi, wq, S, phi, nw, qs, en, tip):
     """``(E, K)``: the total energy ``kinetic + bending + spring + load`` [B/lbar] of ``(q, u)``
-    at the load ``P``, ``alpha`` (:func:`dynamics.model.energies`), and its kinetic part.
-    ``qs`` (2n,), ``en`` (4,) scratch."""
+    at the load ``P``, ``alpha`` (:func:`dynamics.model.energies`, on the model's arrays and
+    the node rows ``nw``), and its kinetic part; ``tip`` (2,) receives the tip position
+    [lbar] (:func:`dynamics.model.tip_position`'s, from the same shape). ``qs`` (2n,), ``en``
+    (4,) scratch."""
     n = q.shape[0]
     for i in range(n):
         qs[i] = q[i]
         qs[n + i] = u[i]
-    energies(qs, P, alpha, params, model, work, en)
+    x_tip, y_tip = _energies_arrays(qs, P, alpha, params, xi, wq, S, phi, nw, en)
+    tip[0] = x_tip
+    tip[1] = y_tip
     return en[0] + en[1] + en[2] + en[3], en[0]
 
 
@@ -696,6 +707,12 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     max_sub = int(st[SET_MAX_SUBSTEPS])
     track = st[SET_TRACK_POWER] != 0.0
 
+    # the model's arrays and the node rows, for the error estimates' tips and energies
+    xi = model.xi
+    wq = model.weights
+    S = model.integ
+    phi = model.phi
+    nw = _node_rows(work, G)
     # ---- work layout
     base = 8 + _NODE_ROWS * G + 2 * N * G
     m2 = 2 * n
@@ -845,7 +862,18 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
             _restore(state, backup)
             _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h)
             return STATUS_SOLVE_FAILED
-        est = _position_difference(qp, qH, model, work, tip, tip_b) / 15.0
+        # the total energies at the pair's end (the energy criterion below) and, from the
+        # same shapes, the tips: the position estimate max(|dl_in|, |d tip|) / 15
+        te = (t + H) / dt
+        e_pair, k_pair = _total_energy(qp, up, k * (p0 + (p1 - p0) * te),
+                                       alpha0 + (alpha1 - alpha0) * te, params, xi, wq, S,
+                                       phi, nw, qs, en, tip)
+        e_H, k_H = _total_energy(qH, uH, k * (p0 + (p1 - p0) * te),
+                                 alpha0 + (alpha1 - alpha0) * te, params, xi, wq, S, phi, nw,
+                                 qs, en, tip_b)
+        dx = tip[0] - tip_b[0]
+        dy = tip[1] - tip_b[1]
+        est = max(abs(qp[0] - qH[0]), math.sqrt(dx * dx + dy * dy)) / 15.0
         if not math.isfinite(est):
             est = 1e300
         bound = _TOL_SAFETY * tol_t * H
@@ -853,12 +881,6 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
         if est > 0.0:
             fac = min(4.0, max(0.2, 0.9 * (bound / est) ** 0.25))
         # ---- the energy criterion: step doubling on the total energy at the pair's end
-        te = (t + H) / dt
-        e_pair, k_pair = _total_energy(qp, up, k * (p0 + (p1 - p0) * te),
-                                       alpha0 + (alpha1 - alpha0) * te, params, model, work,
-                                       qs, en)
-        e_H, k_H = _total_energy(qH, uH, k * (p0 + (p1 - p0) * te),
-                                 alpha0 + (alpha1 - alpha0) * te, params, model, work, qs, en)
         kin_new = max(kin_prev, k_pair, k_H)
         est_e = abs(e_pair - e_H) / 15.0
         if not math.isfinite(est_e):

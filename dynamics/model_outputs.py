@@ -9,7 +9,7 @@ import math
 import numba
 import numpy as np
 
-from .model_residual import _cum2, _shape_preamble
+from .model_residual import _node_rows
 from .model_tables import mode_values
 
 
@@ -21,43 +21,79 @@ def energies(state, P, alpha, params, model, work, out):
     ``kinetic + bending + spring + load`` is conserved at constant load without damping.
     ``out`` (4,).
     """
+    phi = model.phi
+    _energies_arrays(state, P, alpha, params, model.xi, model.weights, model.integ, phi,
+                     _node_rows(work, phi.shape[1]), out)
+
+
+@numba.njit(cache=True)
+def _shape_rows(q, phi, nw):
+    """``Theta(xi_g)`` and its cosine and sine into rows 0, 1, 2 of the node rows ``nw``
+    (the arithmetic of :func:`dynamics.model_residual._shape_nodes`). ``q``: coordinates or a
+    packed state."""
+    N, G = phi.shape
+    for g in range(G):
+        t = 0.0
+        for j in range(N):
+            t += q[1 + j] * phi[j, g]
+        nw[0, g] = t
+        nw[1, g] = math.cos(t)
+        nw[2, g] = math.sin(t)
+
+
+@numba.njit(cache=True)
+def _cum2_rows(S, nw, rx, ry, ox, oy):
+    """:func:`dynamics.model_residual._cum2` on rows of the node rows ``nw``:
+    ``nw[ox] = S @ nw[rx]``, ``nw[oy] = S @ nw[ry]`` (the same order of sums)."""
+    G = S.shape[0]
+    for i in range(G):
+        ax = 0.0
+        ay = 0.0
+        for j in range(G):
+            s = S[i, j]
+            ax += s * nw[rx, j]
+            ay += s * nw[ry, j]
+        nw[ox, i] = ax
+        nw[oy, i] = ay
+
+
+@numba.njit(cache=True)
+def _energies_arrays(state, P, alpha, params, xi, wq, S, phi, nw, out):
+    """:func:`energies` on the model's arrays and the node rows ``nw`` passed in (no view
+    or tuple field per call: the integrator's error control calls it twice per substep
+    pair); the same arithmetic, bit for bit. Returns the tip position ``(x_tip, y_tip)``
+    [lbar], which the load term computes on the way: the same sums as
+    :func:`tip_position`, bit for bit. Rows of ``nw``: 0-2 the shape, 3 the angular
+    velocity, 5-6 ``R = int e``, 7-8 ``V = int n w``, 9-10 ``n w``."""
     lhat = params[1]
     k = params[0]
-    xi = model.xi
-    wq = model.weights
-    S = model.integ
-    phi = model.phi
     N, G = phi.shape
     n = N + 1
-    nw, th, cth, sth, L = _shape_preamble(state, model, work)
-    om = nw[3]
-    Rx = nw[5]
-    Ry = nw[6]
-    Vx = nw[7]
-    Vy = nw[8]
-    hx = nw[9]
-    hy = nw[10]
+    _shape_rows(state, phi, nw)
+    L = 1.0 - state[0]
     l = state[0]
     ld = state[n]
     for g in range(G):
         o = 0.0
         for j in range(N):
             o += state[n + 1 + j] * phi[j, g]
-        om[g] = o
-        hx[g] = -sth[g] * o
-        hy[g] = cth[g] * o
-    _cum2(S, cth, sth, Rx, Ry)
-    _cum2(S, hx, hy, Vx, Vy)
+        nw[3, g] = o
+        nw[9, g] = -nw[2, g] * o
+        nw[10, g] = nw[1, g] * o
+    _cum2_rows(S, nw, 1, 2, 5, 6)  # R = S cos(Theta), S sin(Theta)
+    _cum2_rows(S, nw, 9, 10, 7, 8)  # V = S (n w)
     v2 = 0.0
     xt = 0.0
     yt = 0.0
     for g in range(G):
         one = 1.0 - xi[g]
-        vx = -ld * (Rx[g] + one * cth[g]) + L * Vx[g]
-        vy = -ld * (Ry[g] + one * sth[g]) + L * Vy[g]
+        ct = nw[1, g]
+        st = nw[2, g]
+        vx = -ld * (nw[5, g] + one * ct) + L * nw[7, g]
+        vy = -ld * (nw[6, g] + one * st) + L * nw[8, g]
         v2 += wq[g] * (vx * vx + vy * vy)
-        xt += wq[g] * cth[g]
-        yt += wq[g] * sth[g]
+        xt += wq[g] * ct
+        yt += wq[g] * st
     a2 = 0.0
     for j in range(N):
         a2 += state[1 + j] * state[1 + j]
@@ -65,21 +101,29 @@ def energies(state, P, alpha, params, model, work, out):
     out[1] = 0.5 * a2 / L
     out[2] = 0.5 * k * l * l
     out[3] = P * L * (xt * math.cos(alpha) - yt * math.sin(alpha))
+    return L * xt, L * yt
 
 
 @numba.njit(cache=True)
 def tip_position(state, model, work, out):
     """Tip position in the sleeve frame: ``out = [x_tip, y_tip]`` [lbar] (``u1 = x_tip - 1``,
     ``u2 = y_tip``). ``out`` (2,)."""
-    wq = model.weights
     phi = model.phi
-    N, G = phi.shape
-    nw, th, cth, sth, L = _shape_preamble(state, model, work)
+    _tip_arrays(state, model.weights, phi, _node_rows(work, phi.shape[1]), out)
+
+
+@numba.njit(cache=True)
+def _tip_arrays(state, wq, phi, nw, out):
+    """:func:`tip_position` on the model's arrays and the node rows ``nw`` passed in; the
+    same arithmetic, bit for bit."""
+    G = phi.shape[1]
+    _shape_rows(state, phi, nw)
+    L = 1.0 - state[0]
     xt = 0.0
     yt = 0.0
     for g in range(G):
-        xt += wq[g] * cth[g]
-        yt += wq[g] * sth[g]
+        xt += wq[g] * nw[1, g]
+        yt += wq[g] * nw[2, g]
     out[0] = L * xt
     out[1] = L * yt
 

@@ -93,16 +93,25 @@ def residual(q, u, z, P, alpha, params, model, work, out):
     with ``J_l = -(R + (1-xi) e)``, ``J_j = L int_0^xi n phi_j``. ``(J_j . beta)`` is evaluated as
     ``L sum_g phi_j n . (S^T (w beta))_g`` so that no mode column is formed.
     """
+    phi = model.phi
+    _residual_arrays(q, u, z, P, math.cos(alpha), math.sin(alpha), params, model.xi,
+                    model.weights, model.integ, phi, _node_rows(work, phi.shape[1]), out)
+
+
+@numba.njit(cache=True, error_model='numpy', fastmath={'contract'})
+def _residual_arrays(q, u, z, P, cos_alpha, sin_alpha, params, xi, wq, S, phi, nw, out):
+    """:func:`residual` with the tilt's cosine and sine, the model's arrays (``xi``,
+    ``weights``, ``integ``, ``phi`` of :class:`RodModel`) and the node rows ``nw``
+    (:func:`_node_rows`) passed in: the integrator's Newton sweeps call it with these made
+    once per solve (the loads and tilts of the two stages do not change between sweeps).
+    A call of :func:`residual` builds a view of ``work``, takes four fields of the model
+    (each an atomic reference count, on counters shared by every rod of a batch) and the
+    tilt's sine and cosine: 420 against 366 ns at N = 6, 332 against 231 ns at N = 4 on
+    this machine (one core, 2026-12-18). The arithmetic is the same, bit for bit."""
     k = params[0]
     lhat = params[1]
     c = params[2]
-    xi = model.xi
-    wq = model.weights
-    S = model.integ
-    phi = model.phi
     N, G = phi.shape
-    # scratch rows (one view; rows indexed directly for speed)
-    nw = _node_rows(work, G)
     l = q[0]
     L = 1.0 - l
     ld = u[0]
@@ -174,8 +183,8 @@ def residual(q, u, z, P, alpha, params, model, work, out):
         nw[15, i] = b2
         nw[16, i] = wq[i] * b1
         nw[17, i] = wq[i] * b2
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
+    ca = cos_alpha
+    sa = sin_alpha
     rl = 0.0
     v2 = 0.0
     ed = 0.0

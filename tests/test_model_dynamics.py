@@ -213,6 +213,36 @@ def test_batch_kernel_equals_the_single_rod_kernel():
     assert np.array_equal(states, single)
 
 
+def test_the_error_estimates_tip_from_the_energies_is_tip_position_bit_for_bit():
+    """The error control's position estimate takes the tips from ``_energies_arrays`` (which
+    forms the same sums for the load's potential) instead of calling ``tip_position`` on the
+    same states: the same numbers to the last bit, on random states of N = 3 and 6, and the
+    energies are those of ``energies`` (the goldens of tests/test_golden_*.py check that the
+    integrator's rollouts did not move)."""
+    from dynamics.model_outputs import _energies_arrays
+    from dynamics.model_residual import _node_rows
+
+    rng = np.random.default_rng(7)
+    for N in (3, 6):
+        model = m.make_model(N)
+        work = m.make_work(model)
+        nw = _node_rows(work, model.phi.shape[1])
+        n = N + 1
+        for _ in range(50):
+            state = np.concatenate([[rng.uniform(-0.4, 0.9)], rng.normal(0, 0.3, N),
+                                    rng.normal(0, 1.0, n)])
+            P, alpha = rng.uniform(0, 2), rng.uniform(0, 1.5)
+            params = m.make_params(rng.uniform(0.1, 1), rng.uniform(0, 2), rng.uniform(0, 0.3))
+            en, tip = np.zeros(4), np.zeros(2)
+            m.energies(state, P, alpha, params, model, work, en)
+            m.tip_position(state, model, work, tip)
+            en2 = np.zeros(4)
+            tip2 = _energies_arrays(state, P, alpha, params, model.xi, model.weights,
+                                    model.integ, model.phi, nw, en2)
+            assert np.array_equal(en2, en)
+            assert tip2 == (tip[0], tip[1])
+
+
 def test_rollout_and_determinism():
     model = m.make_model(4)
     params = m.make_params(0.3, 0.5, 0.05)
