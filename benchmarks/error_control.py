@@ -14,8 +14,8 @@ the kernel, 25-50 us per env step and run here) of:
 Per scene it marks whether the default lies on the Pareto front of these rows (no row clearly
 cheaper and at least as accurate, :func:`pareto_check`), names the rows that dominate it if
 not, and the ties (cheaper within the timing resolution, as accurate).
-Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 4 (the
-env default) and 6, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
+Then the standard scene's single-rod speed (env steps per second) at tol 1e-3 for N = 6 (the
+N that the env's default model and ``simulate`` choose on this scene) and 4, at tol 1e-1 (one accepted pair per env step: the floor of step doubling)
 and, in the same run, at the old fixed substeps, with the work per env step. Timings: best of
 3 repeats, more for cheap rows (until 0.5 s of CPU, at most 30); 5 for the standard scene
 (wall time there, of the kernel alone).
@@ -136,8 +136,8 @@ def standard_scene_speed(repeats=5):
     ctrl = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], np.full(K, A20), np.full(K, A20)]))
     prm = m.make_params(0.3, 0.5, 0.05)
     out = []
-    for label, N, kw in [("tol 1e-3, N=4 (env default)", 4, dict(time_tol=1e-3)),
-                         ("tol 1e-3, N=6", 6, dict(time_tol=1e-3)),
+    for label, N, kw in [("tol 1e-3, N=6 (the defaults' N)", 6, dict(time_tol=1e-3)),
+                         ("tol 1e-3, N=4", 4, dict(time_tol=1e-3)),
                          ("tol 1e-1, N=4 (1 pair/step)", 4, dict(time_tol=1e-1)),
                          ("old fixed s=0.3, N=4", 4, dict())]:
         mod = m.make_model(N, **kw)
