@@ -233,6 +233,15 @@ def _write_info(work, t, n_sub, n_newton, n_rej, n_jac, h):
 
 
 @numba.njit(cache=True)
+def _stage_controls(t, cs, h, dt, k, p0, p1, alpha0, alpha1):
+    """``(P, alpha, cos alpha, sin alpha)`` at the stage ``t + cs h`` of a substep inside the
+    env step ``dt``: the load ``P = k p`` and the tilt, linear in between."""
+    ts = (t + cs * h) / dt
+    a = alpha0 + (alpha1 - alpha0) * ts
+    return k * (p0 + (p1 - p0) * ts), a, math.cos(a), math.sin(a)
+
+
+@numba.njit(cache=True)
 def _gauss_solve(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work, E, piv,
                  Q, U, Z, F, lmin, tol, max_newton):
     """Simplified Newton iteration on the two Gauss stage accelerations ``Z`` (2, n) of one
@@ -248,16 +257,8 @@ def _gauss_solve(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work, 
     iters = 0
     # what the stage residuals take, made once per solve rather than per call: the loads and
     # the tilt's cosine and sine at the two stages, the model's arrays, the views
-    ts = (t + _C1 * h) / dt
-    P1 = k * (p0 + (p1 - p0) * ts)
-    a_st = alpha0 + (alpha1 - alpha0) * ts
-    ca1 = math.cos(a_st)
-    sa1 = math.sin(a_st)
-    ts = (t + _C2 * h) / dt
-    P2 = k * (p0 + (p1 - p0) * ts)
-    a_st = alpha0 + (alpha1 - alpha0) * ts
-    ca2 = math.cos(a_st)
-    sa2 = math.sin(a_st)
+    P1, _, ca1, sa1 = _stage_controls(t, _C1, h, dt, k, p0, p1, alpha0, alpha1)
+    P2, _, ca2, sa2 = _stage_controls(t, _C2, h, dt, k, p0, p1, alpha0, alpha1)
     xi = model.xi
     wq = model.weights
     S = model.integ
@@ -378,12 +379,8 @@ def _substep_power(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work
         for i in range(n):
             qs[i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
             qs[n + i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
-        ts = (t + cs * h) / dt
-        P = k * (p0 + (p1 - p0) * ts)
-        a = alpha0 + (alpha1 - alpha0) * ts
+        P, a, ca, sa = _stage_controls(t, cs, h, dt, k, p0, p1, alpha0, alpha1)
         tip_position(qs, model, work, tip)
-        ca = math.cos(a)
-        sa = math.sin(a)
         pw = dP * (tip[0] * ca - tip[1] * sa) + P * da * (-tip[0] * sa - tip[1] * ca)
         if c != 0.0:
             energies(qs, P, a, params, model, work, en)

@@ -126,7 +126,7 @@ from .model_statics import Linearization, StaticResult, linearize, project_rotat
 from .model_layout import _NODE_ROWS, _work_size  # noqa: F401
 from .model_tables import _check_alpha, _check_params, _integration_matrix  # noqa: F401
 from .model_tables import _legendre_table, _mode_table  # noqa: F401
-from .model_residual import _cum2, _node_rows, _shape_nodes, _shape_preamble  # noqa: F401
+from .model_residual import _cum2, _node_rows, _shape_preamble, _shape_rows  # noqa: F401
 from .model_matrices import _cholesky_solve_inplace, _lu_factor, _lu_solve  # noqa: F401
 from .model_statics import _STATIC_MESSAGES, _static_newton  # noqa: F401
 

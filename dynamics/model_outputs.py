@@ -9,7 +9,7 @@ import math
 import numba
 import numpy as np
 
-from .model_residual import _node_rows
+from .model_residual import _node_rows, _shape_rows
 from .model_tables import mode_values
 
 
@@ -24,21 +24,6 @@ def energies(state, P, alpha, params, model, work, out):
     phi = model.phi
     _energies_arrays(state, P, alpha, params, model.xi, model.weights, model.integ, phi,
                      _node_rows(work, phi.shape[1]), out)
-
-
-@numba.njit(cache=True)
-def _shape_rows(q, phi, nw):
-    """``Theta(xi_g)`` and its cosine and sine into rows 0, 1, 2 of the node rows ``nw``
-    (the arithmetic of :func:`dynamics.model_residual._shape_nodes`). ``q``: coordinates or a
-    packed state."""
-    N, G = phi.shape
-    for g in range(G):
-        t = 0.0
-        for j in range(N):
-            t += q[1 + j] * phi[j, g]
-        nw[0, g] = t
-        nw[1, g] = math.cos(t)
-        nw[2, g] = math.sin(t)
 
 
 @numba.njit(cache=True)
@@ -108,15 +93,10 @@ def _energies_arrays(state, P, alpha, params, xi, wq, S, phi, nw, out):
 def tip_position(state, model, work, out):
     """Tip position in the sleeve frame: ``out = [x_tip, y_tip]`` [lbar] (``u1 = x_tip - 1``,
     ``u2 = y_tip``). ``out`` (2,)."""
+    wq = model.weights
     phi = model.phi
-    _tip_arrays(state, model.weights, phi, _node_rows(work, phi.shape[1]), out)
-
-
-@numba.njit(cache=True)
-def _tip_arrays(state, wq, phi, nw, out):
-    """:func:`tip_position` on the model's arrays and the node rows ``nw`` passed in; the
-    same arithmetic, bit for bit."""
     G = phi.shape[1]
+    nw = _node_rows(work, G)
     _shape_rows(state, phi, nw)
     L = 1.0 - state[0]
     xt = 0.0

@@ -33,16 +33,17 @@ def _node_rows(work, G):
 
 
 @numba.njit(cache=True)
-def _shape_nodes(a, phi, th, cth, sth):
-    """``Theta(xi_g)`` and its cosine and sine. ``a`` (N,), ``phi`` (N, G), outputs (G,)."""
+def _shape_rows(q, phi, nw):
+    """``Theta(xi_g)`` and its cosine and sine into rows 0, 1, 2 of the node rows ``nw``.
+    ``q``: coordinates ``(l, a)`` or a packed state (entries ``1 .. N`` are read)."""
     N, G = phi.shape
     for g in range(G):
         t = 0.0
         for j in range(N):
-            t += a[j] * phi[j, g]
-        th[g] = t
-        cth[g] = math.cos(t)
-        sth[g] = math.sin(t)
+            t += q[1 + j] * phi[j, g]
+        nw[0, g] = t
+        nw[1, g] = math.cos(t)
+        nw[2, g] = math.sin(t)
 
 
 @numba.njit(cache=True, inline="always")
@@ -52,13 +53,9 @@ def _shape_preamble(q, model, work):
     ``L = 1 - l_in``. ``q``: coordinates ``(l, a)`` or a packed state (its first ``N + 1``
     entries are read)."""
     phi = model.phi
-    N, G = phi.shape
-    nw = _node_rows(work, G)
-    th = nw[0]
-    cth = nw[1]
-    sth = nw[2]
-    _shape_nodes(q[1:N + 1], phi, th, cth, sth)
-    return nw, th, cth, sth, 1.0 - q[0]
+    nw = _node_rows(work, phi.shape[1])
+    _shape_rows(q, phi, nw)
+    return nw, nw[0], nw[1], nw[2], 1.0 - q[0]
 
 
 @numba.njit(cache=True, error_model='numpy', fastmath={'contract'})
