@@ -136,6 +136,42 @@ def configurational_force(state, model):
     return 0.5 * m * m
 
 
+#: Columns of :func:`output_rows`.
+OUTPUT_COLUMNS = ("l_in", "u1", "u2", "theta_tip", "F_c", "exit_moment", "kinetic", "potential",
+                  "load_x")
+
+
+@numba.njit(cache=True)
+def output_rows(states, p, alpha, params, model, work, out):
+    """The derived outputs of each packed state of a trajectory, one row per state:
+    ``out[i] = [l_in, u1, u2, theta_tip, F_c, exit_moment, kinetic, potential, load_x]``
+    (:data:`OUTPUT_COLUMNS`): the exit coordinate and the tip displacement [lbar], the tip
+    rotation [rad], the configurational force ``M(l_in+)^2 / (2 B k_hat)`` [k lbar], the exit
+    moment [B/lbar], the kinetic and potential (bending + spring + load) energies [B/lbar] at
+    the load ``P_hat = p k_hat`` and tilt ``alpha`` [rad] of the row, and ``load_x = d V /
+    d alpha / P_hat = -x_tip sin alpha - y_tip cos alpha`` [lbar] (the work of a turning load).
+    ``states`` (K, 2 (N + 1)), ``p``, ``alpha`` (K,), ``out`` (K, 9). The same kernels as
+    :func:`tip_position`, :func:`energies`, :func:`exit_moment` and :func:`tip_rotation`, one
+    compiled loop instead of four Python calls per row."""
+    k_hat = params[0]
+    tip = np.empty(2)
+    en = np.empty(4)
+    for i in range(states.shape[0]):
+        s = states[i]
+        tip_position(s, model, work, tip)
+        energies(s, p[i] * k_hat, alpha[i], params, model, work, en)
+        mom = exit_moment(s, model)
+        out[i, 0] = s[0]
+        out[i, 1] = tip[0] - 1.0
+        out[i, 2] = tip[1]
+        out[i, 3] = tip_rotation(s, model)
+        out[i, 4] = 0.5 * mom * mom / k_hat
+        out[i, 5] = mom
+        out[i, 6] = en[0]
+        out[i, 7] = en[1] + en[2] + en[3]
+        out[i, 8] = -tip[0] * math.sin(alpha[i]) - tip[1] * math.cos(alpha[i])
+
+
 @numba.njit(cache=True)
 def outside_shape(state, model, s_grid, theta_out, x_out, y_out):
     """Rotation and position of the outside part at ``xi`` points (M,) in [0, 1]

@@ -33,6 +33,8 @@ import numpy as np
 
 from . import integrators as _ig
 from . import model as _m
+from .model_outputs import OUTPUT_COLUMNS as _OUTPUT_COLUMNS
+from .model_outputs import output_rows as _output_rows
 from .validation import check_choice, check_int, check_real
 
 __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
@@ -241,6 +243,10 @@ def _control(name, value, low, high, high_open):
 
 
 def _check_control_value(name, x, low, high, high_open, t):
+    if (isinstance(x, float) and (low is None or x >= low)
+            and (high is None or x < high or (not high_open and x == high))
+            and math.isfinite(x)):
+        return float(x)   # the common case (a float or numpy float in range), as check_real
     try:
         return check_real(name, x, low, high, high_open=high_open)
     except ValueError as exc:
@@ -248,31 +254,13 @@ def _check_control_value(name, x, low, high, high_open, t):
 
 
 def _derived(model, params, states, p, alpha):
-    """Tip, F_c, energies of each packed state (K, 2n)."""
-    K = states.shape[0]
-    work = _m.make_work(model)
-    tip = np.empty(2)
-    en = np.empty(4)
-    out = {k: np.empty(K) for k in ("l_in", "u1", "u2", "theta_tip", "F_c", "exit_moment",
-                                     "kinetic", "potential", "load_x")}
-    k_hat = params[0]
-    for i in range(K):
-        s = states[i]
-        _m.tip_position(s, model, work, tip)
-        Pi = p[i] * k_hat
-        _m.energies(s, Pi, alpha[i], params, model, work, en)
-        mom = _m.exit_moment(s, model)
-        out["l_in"][i] = s[0]
-        out["u1"][i] = tip[0] - 1.0
-        out["u2"][i] = tip[1]
-        out["theta_tip"][i] = _m.tip_rotation(s, model)
-        out["exit_moment"][i] = mom
-        out["F_c"][i] = 0.5 * mom * mom / k_hat
-        out["kinetic"][i] = en[0]
-        out["potential"][i] = en[1] + en[2] + en[3]
-        # d V / d alpha / P  (for the work of a turning load)
-        out["load_x"][i] = -tip[0] * math.sin(alpha[i]) - tip[1] * math.cos(alpha[i])
-    return out
+    """Tip, F_c, energies of each packed state (K, 2n): the columns of
+    :func:`dynamics.model_outputs.output_rows`, by name."""
+    out = np.empty((states.shape[0], len(_OUTPUT_COLUMNS)))
+    _output_rows(np.ascontiguousarray(states, dtype=float), np.ascontiguousarray(p, dtype=float),
+                 np.ascontiguousarray(alpha, dtype=float), params, model, _m.make_work(model),
+                 out)
+    return {name: out[:, j].copy() for j, name in enumerate(_OUTPUT_COLUMNS)}
 
 
 def _energy_drift(t, p, alpha, k_hat, c, d):
@@ -397,12 +385,15 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     params = _m.make_params(q, lhat, damping)
     if method in ("env", "converged"):
         settings["track_power"] = True
+        # the controls on the output grid, evaluated and checked once for all the runs of the
+        # time check and of the modal selection
+        grid = _control_grid(pf, af, t_end, dt)
 
         def run(N, time_tol=None):
             st = settings if time_tol is None else dict(settings, time_tol=time_tol)
             model = _m.make_model(N, n_quad, **st)
             y0 = _initial(model, initial_state, lhat, N)
-            res = _simulate_env(model, params, pf, af, y0, t_end, dt, progress, tol,
+            res = _simulate_env(model, params, pf, af, y0, grid, progress, tol,
                                 "env" if method == "env" else "converged")
             return _replace(res, time_tol_used=st.get("time_tol"))
 
@@ -496,10 +487,9 @@ def _grid(t_end, dt):
     return t
 
 
-def _finish(model, params, t, states, pf, af, status, event_t, method, wall, steps, subs,
+def _finish(model, params, t, states, controls, status, event_t, method, wall, steps, subs,
             sweeps, work_done=None, extra=None):
-    p = np.array([pf(ti) for ti in t], dtype=float)
-    alpha = np.array([af(ti) for ti in t], dtype=float)
+    p, alpha = controls
     d = _derived(model, params, states, p, alpha)
     if work_done is None:
         drift = _energy_drift(t, p, alpha, params[0], params[2], d)
@@ -527,12 +517,21 @@ def _progress(progress, total, desc):
     return tqdm(total=total, desc=desc, unit="step", leave=False)
 
 
-def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, method="env"):
+def _control_grid(pf, af, t_end, dt):
+    """``(t, p, alpha)`` on the output grid of ``t_end``, ``dt`` [T0]: the controls evaluated
+    and checked at every output time (a bad value raises, naming the time)."""
     tgrid = _grid(t_end, dt)
-    K = tgrid.size
     half_pi = 0.5 * math.pi
     p = np.array([_check_control_value("p", pf(t), 0.0, None, False, t) for t in tgrid])
     a = np.array([_check_control_value("alpha", af(t), 0.0, half_pi, True, t) for t in tgrid])
+    return tgrid, p, a
+
+
+def _simulate_env(model, params, pf, af, y, grid, progress, tol=None, method="env"):
+    """One rollout of the env integrator on the output grid ``grid = (t, p, alpha)``
+    (:func:`_control_grid`); ``pf``, ``af`` give the controls at an event time."""
+    tgrid, p, a = grid
+    K = tgrid.size
     controls = np.ascontiguousarray(np.column_stack([p[:-1], p[1:], a[:-1], a[1:]]))
     states = np.empty((K, y.size))
     work = _m.make_work(model)
@@ -565,10 +564,14 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, metho
     # a failed step (divergence, solve failure) was not taken but its diagnostics count
     steps_info = info[:min(done + 1, info.shape[0])] if status in _FAILED else info[:done]
     tgrid = tgrid[:done + 1].copy()
-    event_t = t_end
+    p_out = p[:done + 1].copy()
+    a_out = a[:done + 1].copy()
+    event_t = tgrid[-1]
     if status in (_ig.STATUS_FULLY_INSERTED, _ig.STATUS_EJECTED):
         event_t = tgrid[done - 1] + info[done - 1, _ig.INFO_TIME]
         tgrid[done] = event_t
+        p_out[done] = np.array([pf(event_t)], dtype=float)[0]
+        a_out[done] = np.array([af(event_t)], dtype=float)[0]
     elif status != _S.OK:
         event_t = tgrid[done]
     taken = info[:done]
@@ -584,8 +587,8 @@ def _simulate_env(model, params, pf, af, y, t_end, dt, progress, tol=None, metho
         "rejected_pairs": int(steps_info[:, _ig.INFO_HALVINGS].sum()) if tol is not None else 0,
         "modes_tried": (model.phi.shape[0],),
     }
-    return _finish(model, params, tgrid, states[:done + 1], pf, af, status, event_t, method,
-                   wall, done, subs, sweeps, work_done, extra)
+    return _finish(model, params, tgrid, states[:done + 1], (p_out, a_out), status, event_t,
+                   method, wall, done, subs, sweeps, work_done, extra)
 
 
 def exit_events(lhat: float, min_outside_length: float):
@@ -682,5 +685,8 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
     states = np.concatenate(ys)
     # drop duplicate times (an event on an output point)
     keep = np.concatenate([[True], np.diff(t) > 0])
-    return _finish(model, params, t[keep], states[keep], pf, af, status, event_t, "reference",
+    t = t[keep]
+    controls = (np.array([pf(ti) for ti in t], dtype=float),
+                np.array([af(ti) for ti in t], dtype=float))
+    return _finish(model, params, t, states[keep], controls, status, event_t, "reference",
                    wall, int(t.size - 1), 0, nfev[0])

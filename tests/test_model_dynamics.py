@@ -243,6 +243,44 @@ def test_the_error_estimates_tip_from_the_energies_is_tip_position_bit_for_bit()
             assert tip2 == (tip[0], tip[1])
 
 
+def test_simulate_outputs_are_the_per_state_kernels_bit_for_bit():
+    """``simulate`` derives its outputs with one compiled loop over the states
+    (``output_rows``) instead of four Python calls per state: the same numbers to the last bit
+    as ``tip_position``, ``energies``, ``exit_moment`` and ``tip_rotation`` on each state, with
+    the configurational force ``M^2 / (2 k_hat)`` and the turning load's ``-x sin a - y cos a``
+    formed as before; and an event row carries the controls at the event time."""
+    from dynamics.model_outputs import OUTPUT_COLUMNS, output_rows
+
+    rng = np.random.default_rng(11)
+    for N in (3, 6):
+        model = m.make_model(N)
+        work = m.make_work(model)
+        n = N + 1
+        K = 40
+        states = np.column_stack([rng.uniform(-0.4, 0.9, K), rng.normal(0, 0.3, (K, N)),
+                                  rng.normal(0, 1.0, (K, n))])
+        p, alpha = rng.uniform(0, 2, K), rng.uniform(0, 1.5, K)
+        params = m.make_params(0.37, 0.8, 0.05)
+        out = np.empty((K, len(OUTPUT_COLUMNS)))
+        output_rows(states, p, alpha, params, model, work, out)
+        tip, en = np.zeros(2), np.zeros(4)
+        for i in range(K):
+            s = states[i]
+            m.tip_position(s, model, work, tip)
+            m.energies(s, p[i] * params[0], alpha[i], params, model, work, en)
+            mom = m.exit_moment(s, model)
+            expected = [s[0], tip[0] - 1.0, tip[1], m.tip_rotation(s, model),
+                        0.5 * mom * mom / params[0], mom, en[0], en[1] + en[2] + en[3],
+                        -tip[0] * math.sin(alpha[i]) - tip[1] * math.cos(alpha[i])]
+            assert out[i].tolist() == expected
+    # an ejection inside an env step: the last row is at the event time, with its controls
+    load = sim.ramp(0.9, 20.0)
+    r = sim.simulate(0.3, math.radians(35), 0.5, 0.05, p=load, t_end=20.0, n_modes=4)
+    assert r.events and r.events[0].kind == "ejected"
+    assert r.p.tolist() == [load(t) for t in r.t]
+    assert r.alpha[-1] == math.radians(35)
+
+
 def test_rollout_and_determinism():
     model = m.make_model(4)
     params = m.make_params(0.3, 0.5, 0.05)
