@@ -84,7 +84,7 @@ from . import model as _m
 from .model import (N_PARAMS, N_SETTINGS, SET_ENERGY_LIMIT, SET_MAX_HALVINGS, SET_MAX_NEWTON,
                     SET_MAX_SUBSTEPS, SET_MIN_OUTSIDE, SET_NEWTON_TOL, SET_SUBSTEP_SCALE,
                     SET_TIME_TOL, SET_TRACK_POWER, _NODE_ROWS, _lu_factor, _lu_solve,
-                    energies, mass_and_stiffness, tip_position)
+                    mass_and_stiffness, tip_position)
 from .model_outputs import _energies_arrays
 from .model_residual import _node_rows, _residual_arrays
 from .validation import check_real
@@ -362,6 +362,11 @@ def _substep_power(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work
     h2 = h * h
     dP = k * (p1 - p0) / dt
     da = (alpha1 - alpha0) / dt
+    xi = model.xi
+    wq = model.weights
+    S = model.integ
+    phi = model.phi
+    nw = _node_rows(work, phi.shape[1])
     w = 0.0
     for s in range(2):
         if s == 0:
@@ -380,10 +385,14 @@ def _substep_power(q0, u0, h, t, dt, p0, p1, alpha0, alpha1, params, model, work
             qs[i] = q0[i] + cs * h * u0[i] + h2 * (b1 * Z[0, i] + b2 * Z[1, i])
             qs[n + i] = u0[i] + h * (a1 * Z[0, i] + a2 * Z[1, i])
         P, a, ca, sa = _stage_controls(t, cs, h, dt, k, p0, p1, alpha0, alpha1)
-        tip_position(qs, model, work, tip)
-        pw = dP * (tip[0] * ca - tip[1] * sa) + P * da * (-tip[0] * sa - tip[1] * ca)
         if c != 0.0:
-            energies(qs, P, a, params, model, work, en)
+            # the kinetic energy and, from the same shape, the tip (tip_position's, bit for bit)
+            x_tip, y_tip = _energies_arrays(qs, P, a, params, xi, wq, S, phi, nw, en)
+        else:
+            tip_position(qs, model, work, tip)
+            x_tip, y_tip = tip[0], tip[1]
+        pw = dP * (x_tip * ca - y_tip * sa) + P * da * (-x_tip * sa - y_tip * ca)
+        if c != 0.0:
             pw -= 2.0 * c * en[0]
         w += 0.5 * pw
     return h * w
