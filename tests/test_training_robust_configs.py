@@ -41,7 +41,34 @@ def test_robust_entry_is_the_shipped_entry_plus_delay_noise_and_fixed_substeps(n
         assert robust.get(key) == shipped.get(key), key
 
 
-@pytest.mark.parametrize("name, env_id", ROBUST)
+#: robust configs with a success-tolerance curriculum: (file, env id, the robust file it extends)
+CURRICULUM = [
+    ("ppo_robust_tilt_curriculum.yaml", "RodSleeve/Tilt-v0", "ppo_robust_tilt.yaml"),
+]
+
+
+@pytest.mark.parametrize("name, env_id, base", CURRICULUM)
+def test_curriculum_entry_is_the_robust_entry_plus_loose_early_stages(name, env_id, base):
+    """The Tilt curriculum file is the robust Tilt entry (scenes, delay, noise, fixed
+    substeps, hyperparameters, reward weights) at 1.5M steps, plus stages whose success test
+    is looser than the true task's; validation and the best model use the true task."""
+    from training.curriculum import check_curriculum, stage_env_kwargs
+
+    robust = resolve_config("ppo", env_id, CONFIG_DIR / base)
+    cur = resolve_config("ppo", env_id, CONFIG_DIR / name)
+    assert cur["n_timesteps"] == 1_500_000
+    assert cur["env_kwargs"] == robust["env_kwargs"]
+    for key in (set(robust) | set(cur)) - {"n_timesteps", "curriculum"} - FREE:
+        assert cur.get(key) == robust.get(key), key
+    stages = check_curriculum(cur["curriculum"])
+    assert [s["until"] for s in stages] == [0.1, 0.2, 0.3]
+    assert all(s["env_kwargs"]["settle_tol"] > 0.01 for s in stages)
+    assert "settle_tol" not in cur["env_kwargs"] and "straight_tol" not in cur["env_kwargs"]
+    assert stage_env_kwargs(cur, len(stages)) == cur["env_kwargs"]
+    assert stage_env_kwargs(cur, 0)["alpha_range"] == cur["env_kwargs"]["alpha_range"]
+
+
+@pytest.mark.parametrize("name, env_id", ROBUST + [c[:2] for c in CURRICULUM])
 def test_header_command_names_the_file_and_its_env(name, env_id):
     text = (CONFIG_DIR / name).read_text()
     header = "\n".join(line for line in text.splitlines() if line.startswith("#"))
