@@ -9,6 +9,9 @@
 #   rodsleeve sweep --env RodSleeve/Tilt-v0 --config training/configs/ppo_robust_tilt.yaml \
 #       --seeds 0-4 --num-cpus 1 --cpus-per-trial 1 --out sweeps --name tilt_robust
 # results in docs/training_robust_tilt_track.md (the 5-seed run there: --timesteps 1500000).
+# Since 2026-12-18 the shipped Tilt policy comes from ppo_robust_tilt_curriculum.yaml (this
+# entry at 1.5M steps plus a success-tolerance curriculum: 10 of 10 seeds succeed, against 8
+# of 10 here).
 default: &default
   n_timesteps: !!float 3e6
   n_envs: 32
