@@ -243,10 +243,6 @@ def _control(name, value, low, high, high_open):
 
 
 def _check_control_value(name, x, low, high, high_open, t):
-    if (isinstance(x, float) and (low is None or x >= low)
-            and (high is None or x < high or (not high_open and x == high))
-            and math.isfinite(x)):
-        return float(x)   # the common case (a float or numpy float in range), as check_real
     try:
         return check_real(name, x, low, high, high_open=high_open)
     except ValueError as exc:

@@ -40,24 +40,28 @@ def check_real(
     ``low``/``high`` are the bounds (``None`` for unbounded); ``low_open``/``high_open``
     exclude the bound itself. NaN and infinities are always rejected.
     """
-    allowed = _interval(low, high, low_open, high_open)
+    # the allowed range is written out only for a message: the common, valid call stays cheap
+    # (simulate checks every control value on its output grid)
     suffix = f" {unit}" if unit else ""
     if isinstance(value, bool) or not isinstance(value, Real):
         try:
             value = float(value)
         except (TypeError, ValueError):
             raise ValueError(
-                f"{name} = {value!r} is not a number; allowed: finite, {allowed}{suffix}"
+                f"{name} = {value!r} is not a number; allowed: finite, "
+                f"{_interval(low, high, low_open, high_open)}{suffix}"
             ) from None
     x = float(value)
     if not math.isfinite(x):
-        raise ValueError(f"{name} = {x} is not finite; allowed: finite, {allowed}{suffix}")
+        raise ValueError(f"{name} = {x} is not finite; allowed: finite, "
+                         f"{_interval(low, high, low_open, high_open)}{suffix}")
     bad = (
         (low is not None and (x < low or (low_open and x == low)))
         or (high is not None and (x > high or (high_open and x == high)))
     )
     if bad:
-        raise ValueError(f"{name} = {x:g}{suffix} is out of range; allowed: {allowed}{suffix}")
+        raise ValueError(f"{name} = {x:g}{suffix} is out of range; allowed: "
+                         f"{_interval(low, high, low_open, high_open)}{suffix}")
     return x
 
 
