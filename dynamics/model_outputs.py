@@ -151,25 +151,27 @@ def output_rows(states, p, alpha, params, model, work, out):
     the load ``P_hat = p k_hat`` and tilt ``alpha`` [rad] of the row, and ``load_x = d V /
     d alpha / P_hat = -x_tip sin alpha - y_tip cos alpha`` [lbar] (the work of a turning load).
     ``states`` (K, 2 (N + 1)), ``p``, ``alpha`` (K,), ``out`` (K, 9). The same kernels as
-    :func:`tip_position`, :func:`energies`, :func:`exit_moment` and :func:`tip_rotation`, one
-    compiled loop instead of four Python calls per row."""
+    :func:`energies` (whose shape also gives :func:`tip_position`'s tip, bit for bit),
+    :func:`exit_moment` and :func:`tip_rotation`, one compiled loop instead of four Python
+    calls per row."""
     k_hat = params[0]
-    tip = np.empty(2)
+    phi = model.phi
+    nw = _node_rows(work, phi.shape[1])
     en = np.empty(4)
     for i in range(states.shape[0]):
         s = states[i]
-        tip_position(s, model, work, tip)
-        energies(s, p[i] * k_hat, alpha[i], params, model, work, en)
+        x_tip, y_tip = _energies_arrays(s, p[i] * k_hat, alpha[i], params, model.xi,
+                                        model.weights, model.integ, phi, nw, en)
         mom = exit_moment(s, model)
         out[i, 0] = s[0]
-        out[i, 1] = tip[0] - 1.0
-        out[i, 2] = tip[1]
+        out[i, 1] = x_tip - 1.0
+        out[i, 2] = y_tip
         out[i, 3] = tip_rotation(s, model)
         out[i, 4] = 0.5 * mom * mom / k_hat
         out[i, 5] = mom
         out[i, 6] = en[0]
         out[i, 7] = en[1] + en[2] + en[3]
-        out[i, 8] = -tip[0] * math.sin(alpha[i]) - tip[1] * math.cos(alpha[i])
+        out[i, 8] = -x_tip * math.sin(alpha[i]) - y_tip * math.cos(alpha[i])
 
 
 @numba.njit(cache=True)
