@@ -696,7 +696,10 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
     ``work[INFO_ERROR_ESTIMATE]`` is the sum of the accepted pairs' estimates [lbar];
     ``INFO_SUBSTEPS`` counts accepted substeps (two per pair); ``INFO_HALVINGS`` rejected
     pairs. When ``H/2`` reaches ``dt / max_substeps`` the pair is accepted whatever its
-    estimate (the estimate, reported, then exceeds ``tol H``).
+    estimate (the estimate, reported, then exceeds ``tol H``) and a failed solve ends the
+    step (``STATUS_SOLVE_FAILED``): a retry is made only when it shortens ``H`` (more pairs),
+    so that the step ends (before 2026-12-18 a pair whose ``H`` sat an ulp above that floor was
+    retried unchanged for ever).
     """
     n = state.shape[0] // 2
     N = n - 1
@@ -857,10 +860,13 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
             _extrapolate(Z, 1.0)
         remaining = dt - t
         if not conv:
-            # a failed solve: halve H
-            if H > H_min:
+            # a failed solve: halve H, down to the floor H_min. The retry must shorten H (more
+            # pairs): at the floor, where H = remaining / npairs can sit an ulp above H_min,
+            # the same npairs would repeat the same failed solve for ever.
+            nn = int(math.ceil(remaining / max(0.5 * H, H_min) - 1e-12))
+            if nn > npairs:
                 n_rej += 1
-                npairs = int(math.ceil(remaining / max(0.5 * H, H_min) - 1e-12))
+                npairs = nn
                 H = remaining / npairs
                 need_jac = True
                 have_pred = False
@@ -895,10 +901,14 @@ def _step_controlled(state, p0, p1, alpha0, alpha1, params, dt, model, work):
         if est_e > 0.0:
             fac = min(fac, max(0.2, 0.9 * (bound_e / est_e) ** 0.25))
         reject_e = est_e > bound_e
-        if (est > bound or reject_e) and H > H_min:
-            # ---- reject: retry from the same point with a smaller H
+        nn = npairs
+        if est > bound or reject_e:
+            nn = int(math.ceil(remaining / max(fac * H, H_min) - 1e-12))
+        if nn > npairs:
+            # ---- reject: retry from the same point with a smaller H (more pairs; a pair
+            # that cannot be shortened, at the floor H_min, is accepted as it is)
             n_rej += 1
-            npairs = int(math.ceil(remaining / max(fac * H, H_min) - 1e-12))
+            npairs = nn
             H = remaining / npairs
             need_jac = True
             have_pred = False

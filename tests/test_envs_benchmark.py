@@ -202,6 +202,38 @@ def test_fuzz_random_configurations_never_raise(task):
     assert steps >= 3.3e4  # 1e5 over the three tasks
 
 
+# A corner the fixed-substep fuzz above cannot reach: the error control at the substep floor
+# (dynamics.integrators._step_controlled). Before 2026-12-18 this env's step 54 never
+# returned (one rod 1.8 % outside with modal velocities ~5e4: a pair an ulp above the floor
+# retried unchanged for ever; docs/dynamics.md, "The floor").
+_FLOOR_CORNER = dict(q=0.95, lhat=4.0, dt=0.014519264081771642,
+                     max_load_rate=10.79501991857572, model="auto", action_delay=1,
+                     observation_noise=1.0,
+                     alpha_range=(0.0028167203073052195, 0.003902593280097055))
+
+
+@pytest.mark.parametrize("task", ["restabilize", "tilt", "track"])
+def test_fuzz_error_controlled_models_end_every_step(task):
+    """The default (error-controlled) dynamic models under random actions across the
+    documented ranges: every step returns, finite, including undamped scenes."""
+    rng = np.random.default_rng({"restabilize": 11, "tilt": 12, "track": 13}[task])
+    env_id = {"restabilize": RESTABILIZE, "tilt": TILT, "track": TRACK}[task]
+    configs = [(_fuzz_kwargs(rng, task), ("modal", "auto")[i % 2], i) for i in range(4)]
+    if task == "restabilize":
+        configs.append((dict(_FLOOR_CORNER), None, 15))
+    for kw, model, seed in configs:
+        if model is not None:
+            kw["model"] = model
+        damping = (0.0, 0.0) if model is None else (0.0, float(rng.uniform(0.0, 0.5)))
+        vec = gymnasium.make_vec(env_id, num_envs=4, vectorization_mode="vector_entry_point",
+                                 **kw)
+        vec.reset(seed=seed, options={"damping": damping})
+        vec.action_space.seed(seed)
+        for _ in range(80):
+            obs, r, te, tr, info = vec.step(vec.action_space.sample())
+            assert np.isfinite(r).all() and np.isfinite(obs).all()
+
+
 # ----------------------------------------------------------------------------- rewards
 @pytest.mark.parametrize("env_id,model", [(RESTABILIZE, "modal"), (RESTABILIZE, "quasistatic"),
                                           (TILT, "quasistatic")])

@@ -262,3 +262,45 @@ def test_fresh_scene_audit_draws_reproducible_scenes_and_checks_one():
     assert row["status"] == row["status_converged"]
     assert row["error"] <= sim.DEFAULT_TOL and row["time_check_met"]
     assert row["time_error_check"] <= sim.TIME_SHARE * sim.DEFAULT_TOL
+
+
+# A state met by a random-action fuzz of the adaptive Restabilize vector env (q 0.95, lhat 4,
+# undamped, N = 6, time_tol 1e-3): 1.8 % of the rod outside, modal velocities ~5e4. At
+# max_substeps 19000 a pair reaches the floor H_min = 2 dt / max_substeps with H = remaining
+# / npairs one ulp above it; before 2026-12-18 it was rejected and retried with the same
+# npairs for ever (a hang of `env.step`). Run in a child process so that a regression fails
+# on the timeout instead of hanging the suite.
+_FLOOR_STATE = [0.9822482153987341, 0.07187808534922778, 0.47637939506777294,
+                -0.4356246724931747, 0.15899253604082744, -0.1728433102949563,
+                -0.0431436605668601, -5.248925408203214, 27476.614258575548,
+                -12041.072079885136, -55911.90080667853, 54291.499133147154,
+                20633.403108845676, -27099.35661579646]
+_FLOOR_SCRIPT = """
+import json, sys
+import numpy as np
+from dynamics import integrators as ig
+from dynamics import model as m
+state, max_sub = np.array(json.loads(sys.argv[1])), int(sys.argv[2])
+model = m.make_model(6, time_tol=1e-3, max_substeps=max_sub)
+work = m.make_work(model)
+dt = 0.014519264081771642
+status = ig.step_rod(state, 0.5774167756792613, 0.5975728370578541, 0.003849646670565768,
+                     0.003849646670565768, np.array([15.822209555496375, 4.0, 0.0]), dt, model,
+                     work)
+print(json.dumps({"status": int(status), "t": work[ig.INFO_TIME] / dt,
+                  "substeps": work[ig.INFO_SUBSTEPS], "rejected": work[ig.INFO_HALVINGS]}))
+"""
+
+
+@pytest.mark.parametrize("max_substeps", [19000, 20000])
+def test_a_pair_at_the_substep_floor_ends_the_step(max_substeps):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _FLOOR_SCRIPT, json.dumps(_FLOOR_STATE),
+                           str(max_substeps)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["status"] == ig.STATUS_OK and out["t"] == 1.0
+    # thousands of substeps (the stiff state), a bounded number of rejected pairs
+    assert 1000 < out["substeps"] <= max_substeps and out["rejected"] < out["substeps"]
