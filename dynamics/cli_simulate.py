@@ -277,7 +277,7 @@ def run_simulate(args) -> int:
         "modal_error_estimate": res.modal_error_estimate,
         "time_error_estimate": res.time_error_estimate,
         "time_error_check": res.time_error_check, "time_tol_used": res.time_tol_used,
-        "time_check_met": res.time_check_met,
+        "time_check_met": res.time_check_met, "modal_check_met": res.modal_check_met,
         "max_substeps_per_step": res.max_substeps_per_step,
         "rejected_pairs": res.rejected_pairs,
         "out": args.out,
@@ -299,5 +299,10 @@ def run_simulate(args) -> int:
                   f"N); time {res.time_error_check:.2g} (time_tol {pair[0]:g} against "
                   f"{pair[1]:g}; the run returned: {used:g})"
                   + ("" if res.time_check_met else ", still above the time budget"))
+            if not res.modal_check_met:
+                print(f"warning: the modal estimate {res.modal_error_estimate:.2g} lbar is above "
+                      f"its budget at N = {res.n_modes}, the largest the selection tries: give "
+                      f"--modes above {res.n_modes} or --method converged for more accuracy",
+                      file=sys.stderr)
         print(f"energy drift (power balance): {res.energy_drift:.3g}; CSV: {args.out}")
     return 0 if res.success else 1

@@ -177,6 +177,11 @@ class SimulationResult:
         monotonically, which it is on the scenes tested; NaN when ``N`` was given).
     modes_tried : tuple of int
         The ``N`` run by the modal selection.
+    modal_check_met : bool
+        False when the selection stopped at ``MODES_MAX`` with ``modal_error_estimate`` still
+        above its budget ``max(MODAL_SHARE tol, tol - time_error_check)``: the run returned
+        is the largest N the default path tries, and its modal error may exceed ``tol``
+        (give ``n_modes`` above ``MODES_MAX``, or ``method="converged"``, for more).
     max_substeps_per_step, rejected_pairs : int
         Largest number of Gauss substeps in one env step; rejected substep pairs.
     """
@@ -212,6 +217,7 @@ class SimulationResult:
     time_error_check: float = float("nan")
     time_tol_used: float | None = None
     time_check_met: bool = True
+    modal_check_met: bool = True
     max_substeps_per_step: int = 0
     rejected_pairs: int = 0
 
@@ -428,7 +434,8 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
             low = high
         # wall_time: all the runs of the selection and of the check
         return _replace(high, modal_error_estimate=est, modes_tried=tuple(tried),
-                        wall_time=wall, time_error_check=check, time_check_met=met)
+                        wall_time=wall, time_error_check=check, time_check_met=met,
+                        modal_check_met=bool(est <= budget))
     model = _m.make_model(n_modes, n_quad, **settings)
     y0 = _initial(model, initial_state, lhat, n_modes)
     ivp_method = check_choice("ivp_method", ivp_method, ("DOP853", "RK45", "Radau", "BDF",

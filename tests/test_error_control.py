@@ -134,7 +134,7 @@ def test_simulate_defaults_choose_n_and_report_estimates():
     r = sim.simulate(0.3, A20, 0.5, 0.05, p=sim.ramp(0.5, 1.0), t_end=1.5)
     assert r.tol == 1e-3 and r.modes_tried[0] == sim.MODES_START
     assert r.n_modes == r.modes_tried[-1]
-    assert r.n_modes < sim.MODES_MAX     # the budget was met (not the largest N)
+    assert r.n_modes < sim.MODES_MAX and r.modal_check_met   # the budget was met
     # the global time check (at the first N): one run at tol / 10 was enough here
     assert r.time_check_met and r.time_tol_used == r.tol
     assert 0.0 <= r.time_error_check <= sim.TIME_SHARE * r.tol
@@ -149,6 +149,24 @@ def test_simulate_defaults_choose_n_and_report_estimates():
         sim.simulate(0.3, A20, p=0.3, t_end=1.0, tol=1e-3, method="reference")
     with pytest.raises(ValueError, match="time_tol"):
         m.make_model(4, time_tol=1e-13)
+
+
+def test_a_modal_estimate_left_above_its_budget_is_flagged(tmp_path, capsys):
+    # undamped, lhat 2, loaded to 0.95 in 0.5 T0: the rod swings past 2 rad at the tip and the
+    # gap of N = 12 to N = 10 stays above the budget, so the selection stops at MODES_MAX
+    # (its run is 8e-4 lbar off N = 16-20 at tol 1e-5: the estimate is of N = 10's error)
+    r = sim.simulate(0.5, math.radians(10), 2.0, 0.0, p=sim.ramp(0.95, 0.5), t_end=5.0)
+    assert r.n_modes == sim.MODES_MAX and r.time_check_met and not r.modal_check_met
+    assert r.modal_error_estimate > max(sim.MODAL_SHARE * r.tol, r.tol - r.time_error_check)
+    from rodsleeve_cli import main
+
+    args = ["simulate", "--q", "0.5", "--alpha-deg", "10", "--lhat", "2", "--p-final", "0.95",
+            "--ramp-time", "0.5", "--t-end", "5", "--out", str(tmp_path / "s.csv")]
+    assert main(args + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["modal_check_met"] is False
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "warning: the modal estimate" in err and "--modes above 12" in err
 
 
 def test_cli_tol_and_json_fields(tmp_path, capsys):
