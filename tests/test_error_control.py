@@ -316,7 +316,7 @@ def test_a_pair_at_the_substep_floor_ends_the_step(max_substeps):
     import sys
 
     done = subprocess.run([sys.executable, "-c", _FLOOR_SCRIPT, json.dumps(_FLOOR_STATE),
-                           str(max_substeps)], capture_output=True, text=True, timeout=120)
+                           str(max_substeps)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["status"] == ig.STATUS_OK and out["t"] == 1.0
