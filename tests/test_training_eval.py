@@ -263,6 +263,20 @@ def test_measure_sweep_aggregates_the_seeds_against_the_baseline(tmp_path):
     with pytest.raises(ValueError, match="00_s2"):
         measure_sweep("restabilize", str(tmp_path), [2], progress=lambda line: None)
     assert main(["--task", "restabilize", "--sweep", str(tmp_path), "--seeds", "5"]) == 2
+    # several folders pooled: each seed from the one folder that has it
+    other = tmp_path / "second"
+    (other / "runs" / "00_s2").mkdir(parents=True)
+    shutil.copy(src, other / "runs" / "00_s2" / "policy.npz")
+    pooled = measure_sweep("restabilize", [str(tmp_path), str(other)], [0, 2], episodes=1,
+                           reference_episodes=0, seed=40000, progress=lambda line: None)
+    assert list(pooled["seeds"]) == ["0", "2"] and pooled["sweep"] == [str(tmp_path), str(other)]
+    (other / "runs" / "00_s0").mkdir(parents=True)
+    shutil.copy(src, other / "runs" / "00_s0" / "policy.npz")
+    with pytest.raises(ValueError, match="seed 0 has a policy in more than one folder"):
+        measure_sweep("restabilize", [str(tmp_path), str(other)], [0],
+                      progress=lambda line: None)
+    assert main(["--task", "restabilize", "--sweep", str(tmp_path), "--sweep", str(other),
+                 "--seeds", "0"]) == 2
 
 
 def test_env_default_model_rows(tiny_run):

@@ -14,7 +14,9 @@ rows on the training model also give success and mean time by drawn tilt (0.5 de
 One JSON object per condition is printed (``--out FILE``: also written as a list).
 
 ``--sweep DIR --seeds 0-4`` measures every seed's policy of a ``rodsleeve sweep`` folder
-(``DIR/runs/00_s<seed>/policy.npz``, the first grid point) the same way, runs the task's first
+(``DIR/runs/00_s<seed>/policy.npz``, the first grid point; ``--sweep`` given several times
+pools the folders, e.g. two sweeps of seeds 0-4 and 5-9 with ``--seeds 0-9``, each seed's
+policy taken from the one folder that has it) the same way, runs the task's first
 scripted baseline (Track: the oracle's open loop; Restabilize: the oracle schedule; Tilt: the
 scripted tilt schedule) on the same episodes of each condition without noise, and prints per
 condition the mean and interquartile mean over the seeds of the task's metric (Track: mean
@@ -113,24 +115,38 @@ def _metrics(task):
                                                               "mean_restabilize_time")
 
 
-def measure_sweep(task: str, sweep_dir: str, seeds, episodes: int = 100,
+def _seed_policies(sweep_dirs, seeds) -> dict:
+    """``{seed: path}`` of each seed's ``runs/00_s<seed>/policy.npz`` in the folders
+    ``sweep_dirs``; a seed in none of them, or in more than one, is a ValueError."""
+    import pathlib
+
+    paths = {}
+    for s in seeds:
+        found = [q for q in (pathlib.Path(d) / "runs" / f"00_s{int(s)}" / "policy.npz"
+                             for d in sweep_dirs) if q.is_file()]
+        if len(found) > 1:
+            raise ValueError(f"sweep: seed {int(s)} has a policy in more than one folder: "
+                             f"{', '.join(map(str, found))}")
+        paths[int(s)] = found[0] if found else None
+    missing = [f"runs/00_s{s}/policy.npz" for s, q in paths.items() if q is None]
+    if missing:
+        raise ValueError(f"sweep = {', '.join(map(repr, sweep_dirs))} has no policy for the "
+                         f"seeds asked: {', '.join(missing)} missing")
+    return paths
+
+
+def measure_sweep(task: str, sweep_dir, seeds, episodes: int = 100,
                   reference_episodes: int = 50, seed: int = 40000, progress=print) -> dict:
     """The sweep mode of the module docstring: ``{"seeds": {seed: rows}, "baseline": {condition:
     row}, "aggregate": {condition: {metric: aggregate + ratio}}}``, a condition being
-    ``"<model> d<delay> n<noise>"``."""
-    import pathlib
-
+    ``"<model> d<delay> n<noise>"``. ``sweep_dir``: a folder or a list of folders, pooled."""
     from .evaluate import baseline_policies, env_default_kwargs, rollout, stats_of
     from .policies import NumpyPolicy
     from .stats import aggregate
 
     env_id = _env_id(task)
-    paths = {int(s): pathlib.Path(sweep_dir) / "runs" / f"00_s{int(s)}" / "policy.npz"
-             for s in seeds}
-    missing = [str(q) for q in paths.values() if not q.is_file()]
-    if missing:
-        raise ValueError(f"sweep = {sweep_dir!r} has no policy for the seeds asked: "
-                         f"{', '.join(missing)} missing")
+    sweep_dirs = [sweep_dir] if isinstance(sweep_dir, str) else [str(d) for d in sweep_dir]
+    paths = _seed_policies(sweep_dirs, seeds)
     per_seed = {}
     for s, path in paths.items():
         per_seed[s] = measure(task, episodes, reference_episodes, seed, str(path),
@@ -167,7 +183,8 @@ def measure_sweep(task: str, sweep_dir: str, seeds, episodes: int = 100,
                 a["iqm_upper_over_baseline"] = a["iqm_ci"][1] / ref
             agg[key][m] = a
         progress(json.dumps({"condition": key, **agg[key]}))
-    return {"task": task, "sweep": str(sweep_dir), "episode_seed": seed,
+    return {"task": task, "sweep": sweep_dirs[0] if len(sweep_dirs) == 1 else sweep_dirs,
+            "episode_seed": seed,
             "seeds": {str(s): rows for s, rows in per_seed.items()},
             "baseline": baseline, "aggregate": agg}
 
@@ -185,15 +202,17 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=30000)
     ap.add_argument("--policy", default=None, help="an exported .npz (default: the shipped one)")
     ap.add_argument("--out", default=None, help="also write the rows to this JSON file")
-    ap.add_argument("--sweep", default=None,
-                    help="a rodsleeve sweep folder: measure each of --seeds and aggregate")
+    ap.add_argument("--sweep", default=None, action="append",
+                    help="a rodsleeve sweep folder: measure each of --seeds and aggregate "
+                         "(repeat it to pool several folders' seeds)")
     ap.add_argument("--seeds", default="0-4", help="with --sweep: 0-4, 0,3,7 or both")
     a = ap.parse_args(argv)
     if a.sweep is not None:
         from .cli_experiments import _seeds
 
         try:
-            out = measure_sweep(a.task, a.sweep, _seeds(a.seeds), a.episodes,
+            out = measure_sweep(a.task, a.sweep if len(a.sweep) > 1 else a.sweep[0],
+                                _seeds(a.seeds), a.episodes,
                                 a.reference_episodes, a.seed,
                                 progress=lambda line: print(line, flush=True))
         except ValueError as e:
