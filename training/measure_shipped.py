@@ -211,8 +211,7 @@ def main(argv=None) -> int:
         from .cli_experiments import _seeds
 
         try:
-            out = measure_sweep(a.task, a.sweep if len(a.sweep) > 1 else a.sweep[0],
-                                _seeds(a.seeds), a.episodes,
+            out = measure_sweep(a.task, a.sweep, _seeds(a.seeds), a.episodes,
                                 a.reference_episodes, a.seed,
                                 progress=lambda line: print(line, flush=True))
         except ValueError as e:
