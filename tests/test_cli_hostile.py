@@ -13,6 +13,7 @@ the folder must hold nothing else (not even a temporary file).
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import os
@@ -179,6 +180,26 @@ def test_version_and_defaults_in_help(capsys):
                 if getattr(action, "choices", None) and action.dest.endswith("_command"):
                     continue
                 pytest.fail(f"{name} {action.option_strings or action.dest}: no help text")
+
+
+def test_every_help_formats(capsys):
+    """``rodsleeve --help`` and every (nested) subcommand's ``--help`` print and exit 0: a
+    bare ``%`` in a help string (argparse %-formats them) broke the top-level help once."""
+    parser = rodsleeve_cli.build_parser()
+    argvs, todo = [[]], [([], parser)]
+    while todo:
+        prefix, p = todo.pop()
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, child in action.choices.items():
+                    argvs.append(prefix + [name])
+                    todo.append((prefix + [name], child))
+    assert len(argvs) > 15, argvs
+    for argv in argvs:
+        with pytest.raises(SystemExit) as exc:
+            rodsleeve_cli.main(argv + ["--help"])
+        assert exc.value.code == 0, argv
+        assert capsys.readouterr().out.startswith("usage: rodsleeve"), argv
 
 
 def test_broken_pipe_ends_quietly(tmp_path):

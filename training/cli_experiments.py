@@ -70,7 +70,7 @@ def add_experiment_parsers(subparsers) -> None:
     """Register ``sweep`` and ``optimize`` on an argparse subparsers object."""
     p = subparsers.add_parser(
         "sweep",
-        help="train N seeds (x a hyperparameter grid) on Ray Tune; mean, IQM and 95% CIs",
+        help="train N seeds (x a hyperparameter grid) on Ray Tune; mean, IQM and 95%% CIs",
         description="Train one agent per seed (and per grid point) with `rodsleeve train`'s "
         "config, as Ray Tune trials on a local Ray (started with the machine's CPU count) or a "
         "cluster (--address); evaluate each agent on fresh episodes; write per-seed success "
