@@ -55,13 +55,16 @@ def _run_clear(args) -> int:
 
     root = nc.cache_root()
     removed = 0
-    if root.is_dir():
+    existed = root.is_dir()
+    if existed:
         removed = _folder_size(root)
         shutil.rmtree(root)
     if args.json:
-        print(json.dumps({"removed": str(root), "bytes": removed}))
-    else:
+        print(json.dumps({"removed": str(root) if existed else None, "bytes": removed}))
+    elif existed:
         print(f"removed {root} ({removed / 1e6:.1f} MB); the next run compiles the kernels")
+    else:
+        print(f"nothing to remove: {root} does not exist")
     return 0
 
 

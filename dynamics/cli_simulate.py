@@ -50,10 +50,11 @@ def add_simulate_parser(subparsers) -> None:
         "lengths in lbar, angles in degrees on the command line (radians in the CSV).")
     # numbers are parsed by the validation layer, so that bad input gives one clear line
     p.add_argument("--q", required=True, metavar="Q",
-                   help="stiffness ratio 16 k lbar^3/(27 pi^2 B) > 0")
+                   help="stiffness ratio 16 k lbar^3/(27 pi^2 B), in [1e-3, 100] (the other "
+                   "commands' range)")
     p.add_argument("--alpha-deg", required=True, metavar="A", help="tilt [deg] in [0, 90)")
     p.add_argument("--lhat", default="0.5", metavar="L",
-                   help="inside length lhat/lbar >= 0")
+                   help="inside length lhat/lbar, in [0, 100]")
     p.add_argument("--damping", default="0", metavar="C",
                    help="viscous damping c >= 0 per unit length, in sqrt(gamma B)/lbar^2")
     p.add_argument("--p-final", required=True, metavar="PF", help="final load P/(k lbar) >= 0")
@@ -71,7 +72,7 @@ def add_simulate_parser(subparsers) -> None:
                    "and the choice of N")
     p.add_argument("--substep-scale", default=None, metavar="S",
                    help="fixed substeps h <= S (1 - l_in)^2 [T0] instead of the error control "
-                   "(the old integrator; env only)")
+                   "(the old integrator; method env only: an error with the others)")
     p.add_argument("--dt", default="0.05", metavar="DT",
                    help="env step / output interval [T0], in (0, t_end]")
     p.add_argument("--method", default="env", metavar="{env,converged,reference}",
@@ -89,9 +90,10 @@ def add_simulate_parser(subparsers) -> None:
 def _parse(args):
     from .validation import check_choice, check_int, check_real
 
-    q = check_real("q", args.q, 0.0, low_open=True)
+    # the ranges of the oracle's commands (README: bad input on every command)
+    q = check_real("q", args.q, 1e-3, 100.0)
     alpha_deg = check_real("alpha_deg", args.alpha_deg, 0.0, 90.0, high_open=True, unit="deg")
-    lhat = check_real("lhat", args.lhat, 0.0)
+    lhat = check_real("lhat", args.lhat, 0.0, 100.0)
     damping = check_real("damping", args.damping, 0.0)
     p_final = check_real("p_final", args.p_final, 0.0)
     ramp_time = check_real("ramp_time", args.ramp_time, 0.0, unit="T0")
@@ -140,6 +142,10 @@ def _accuracy_options(args) -> dict:
     if tol is not None and scale is not None:
         raise ValueError("give --tol (error control) or --substep-scale (fixed substeps), "
                          "not both")
+    method = getattr(args, "method", "env")
+    if scale is not None and method != "env":
+        raise ValueError(f"--substep-scale applies to --method env, not {method!r} (which "
+                         "chooses its own steps); allowed: --method env")
     if tol is not None:
         kw["tol"] = check_real("tol", tol, 1e-9, 0.1, unit="lbar")
     if scale is not None:

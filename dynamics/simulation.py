@@ -100,6 +100,10 @@ TIME_SHARE = 0.5
 TIME_CHECK_MAX = 3
 #: ``method="converged"``: the env integrator at this tolerance [lbar] and ``N``.
 CONVERGED_TOL = 1e-7
+#: The most output steps ``t_end / dt`` of one call: the output arrays are ``(steps + 1, 2 N +
+#: 2)`` floats (10^7 steps at N = 12: 2 GB), refused with a ValueError above it rather than
+#: failing in numpy's allocation.
+MAX_OUTPUT_STEPS = 10_000_000
 CONVERGED_MODES = 12
 
 
@@ -339,7 +343,9 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     initial_state : array, optional
         Packed initial state; default the straight rod at rest, ``l_in = 0``.
     breakpoints : sequence of float
-        Times where the controls have kinks (reference only: the integration restarts there).
+        Times [T0] where the controls have kinks (reference only: the integration restarts
+        there); those outside (0, t_end) change nothing (a ramp that ends at or after
+        ``t_end``).
     rtol, atol, ivp_method, max_step
         Options of ``solve_ivp`` (reference only); ``ivp_method`` in {"DOP853", "RK45",
         "Radau", "BDF", "LSODA"}.
@@ -353,6 +359,10 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     damping = check_real("damping", damping, 0.0)
     t_end = check_real("t_end", t_end, 0.0, low_open=True, unit="T0")
     dt = check_real("dt", dt, 0.0, low_open=True, unit="T0")
+    if t_end / dt > MAX_OUTPUT_STEPS:
+        raise ValueError(f"t_end / dt = {t_end:g} / {dt:g} = {t_end / dt:.3g} output steps is "
+                         f"out of range; allowed: at most {MAX_OUTPUT_STEPS:,} (a longer "
+                         f"run: a larger dt, or several calls with initial_state)")
     method = check_choice("method", method, ("env", "converged", "reference"))
     settings = dict(settings or {})
     if method == "converged":
@@ -383,7 +393,11 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     half_pi = 0.5 * math.pi
     _check_control_value("p", pf(0.0), 0.0, None, False, 0.0)
     _check_control_value("alpha", af(0.0), 0.0, half_pi, True, 0.0)
-    bps = sorted(check_real("breakpoint", b, 0.0) for b in breakpoints)
+    if np.ndim(breakpoints) == 0:
+        raise ValueError(f"breakpoints = {breakpoints!r} is not allowed; allowed: a sequence "
+                         f"of times >= 0 T0, e.g. (2.0,)")
+    bps = sorted(check_real(f"breakpoints[{i}]", b, 0.0, unit="T0")
+                 for i, b in enumerate(breakpoints))
     params = _m.make_params(q, lhat, damping)
     if method in ("env", "converged"):
         settings["track_power"] = True
@@ -484,7 +498,8 @@ def _position_gap(a: SimulationResult, b: SimulationResult) -> float:
 
 
 def _grid(t_end, dt):
-    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    # at least one step: t_end below dt (t_end = 1e-12 at dt 0.05) is one step of t_end
+    n_steps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     t = np.arange(n_steps + 1) * dt
     t[-1] = t_end
     return t
@@ -530,6 +545,54 @@ def _control_grid(pf, af, t_end, dt):
     return tgrid, p, a
 
 
+#: Bisection steps of :func:`_locate_event`: the event time to 2^-48 of an output step.
+EVENT_BISECTIONS = 48
+
+
+def _locate_event(model, params, y_start, control, h, status, info_row, work, state_out):
+    """The time ``tau`` [T0] into the output step from ``y_start`` at which the event
+    (``status``: ejection ``l_in = -lhat``, full insertion) happens, and the state there.
+
+    The kernel stops at the end of the first substep past the event (up to a whole substep
+    late: 0.011 T0 and 0.035 lbar past ``-lhat`` on a fast ejection at the defaults). Here the
+    step from ``y_start`` is integrated again, with the same error control and the controls
+    interpolated as in the step (``control = (p0, p1, alpha0, alpha1)`` over ``h``), to
+    ``tau`` chosen by bisection between the last time without the event and the earliest
+    with it. ``state_out`` (the kernel's state past the event on entry) receives the state of
+    the earliest integration with the event (just past it: ``l_in`` at ``-lhat`` to
+    round-off, on the event's side); returns ``(tau, diagnostics row)``: that integration's
+    row, with the substeps and Newton sweeps of every trial added."""
+    p0, p1, a0, a1 = control
+    lo, hi = 0.0, float(info_row[_ig.INFO_TIME])
+    row_hi = info_row.copy()
+    out = np.empty((2, y_start.size))
+    trial = np.zeros((1, info_row.size))
+    spent = info_row.copy()
+    for _ in range(EVENT_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:
+            break
+        f = mid / h
+        ctrl = np.array([[p0, p0 + (p1 - p0) * f, a0, a0 + (a1 - a0) * f]])
+        y = y_start.copy()
+        st, _ = _ig.rollout_diagnostics(y, ctrl, params, mid, model, work, out, trial)
+        for col in (_ig.INFO_SUBSTEPS, _ig.INFO_NEWTON, _ig.INFO_JACOBIANS):
+            spent[col] += trial[0, col]
+        if st == status:
+            hi = min(mid, float(trial[0, _ig.INFO_TIME]))
+            state_out[:] = out[1]
+            row_hi = trial[0].copy()
+        elif st == _S.OK:
+            lo = mid
+        else:  # a failed trial: keep what is located so far
+            break
+    row = row_hi.copy()
+    row[_ig.INFO_TIME] = hi
+    for col in (_ig.INFO_SUBSTEPS, _ig.INFO_NEWTON, _ig.INFO_JACOBIANS):
+        row[col] = spent[col]
+    return hi, row
+
+
 def _simulate_env(model, params, pf, af, y, grid, progress, tol=None, method="env"):
     """One rollout of the env integrator on the output grid ``grid = (t, p, alpha)``
     (:func:`_control_grid`); ``pf``, ``af`` give the controls at an event time."""
@@ -571,7 +634,10 @@ def _simulate_env(model, params, pf, af, y, grid, progress, tol=None, method="en
     a_out = a[:done + 1].copy()
     event_t = tgrid[-1]
     if status in (_ig.STATUS_FULLY_INSERTED, _ig.STATUS_EJECTED):
-        event_t = tgrid[done - 1] + info[done - 1, _ig.INFO_TIME]
+        tau, info[done - 1] = _locate_event(model, params, states[done - 1], controls[done - 1],
+                                            tgrid[done] - tgrid[done - 1], status,
+                                            info[done - 1], work, states[done])
+        event_t = tgrid[done - 1] + tau
         tgrid[done] = event_t
         p_out[done] = np.array([pf(event_t)], dtype=float)[0]
         a_out[done] = np.array([af(event_t)], dtype=float)[0]
@@ -617,6 +683,18 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
 
     n2 = y0.size
     work = _m.make_work(model)
+    # solve_ivp evaluates the controls at times of its own: checked there as on the env
+    # route's output grid (a NaN or a load below 0 is a ValueError naming it and the time,
+    # not a "diverged" run or a silent use of p < 0)
+    half_pi = 0.5 * math.pi
+    pf_raw, af_raw = pf, af
+
+    def pf(t):
+        return _check_control_value("p", pf_raw(t), 0.0, None, False, t)
+
+    def af(t):
+        return _check_control_value("alpha", af_raw(t), 0.0, half_pi, True, t)
+
     out = np.empty(n2)
     k_hat = params[0]
     lhat = params[1]
@@ -657,14 +735,18 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
         with np.errstate(invalid="ignore", over="ignore"):
             sol = solve_ivp(rhs, (a, b), y, method=ivp_method, t_eval=sel, rtol=rtol,
                             atol=atol, events=(ejected, inserted), **kw)
-        if not (np.all(np.isfinite(sol.y)) and np.all(np.isfinite(rhs(b, sol.y[:, -1])))
-                if sol.y.size else True):
+        # an event before the segment's first output time leaves no output: scipy then
+        # returns lists, not (n2, 0) arrays
+        sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
+        sol_y = np.asarray(sol.y, dtype=float).reshape(n2, sol_t.size)
+        if not (np.all(np.isfinite(sol_y)) and np.all(np.isfinite(rhs(b, sol_y[:, -1])))
+                if sol_y.size else True):
             status = _S.DIVERGED
-            event_t = sol.t[-1] if sol.t.size else a
+            event_t = sol_t[-1] if sol_t.size else a
             break
-        if sol.t.size:
-            ts.append(sol.t)
-            ys.append(sol.y.T)
+        if sol_t.size:
+            ts.append(sol_t)
+            ys.append(sol_y.T)
         if sol.status == 1:
             if sol.t_events[0].size:
                 status, event_t, ye = _S.EJECTED, sol.t_events[0][0], sol.y_events[0][0]
@@ -676,9 +758,9 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
             break
         if sol.status < 0:
             status = _S.SOLVE_FAILED
-            event_t = sol.t[-1] if sol.t.size else a
+            event_t = sol_t[-1] if sol_t.size else a
             break
-        y = sol.y[:, -1].copy()
+        y = sol_y[:, -1].copy()
         if bar is not None:
             bar.update(1)
     wall = time.perf_counter() - t0

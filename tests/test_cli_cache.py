@@ -147,6 +147,11 @@ def test_cache_info_and_clear(tmp_path, monkeypatch, capsys):
     assert rodsleeve_cli.main(["cache", "clear", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["bytes"] == 10
     assert not (tmp_path / "numba").exists()
+    # again: nothing there, and it says so (it said "removed ..." before 2026-12-18)
+    assert rodsleeve_cli.main(["cache", "clear"]) == 0
+    assert capsys.readouterr().out.startswith("nothing to remove: ")
+    assert rodsleeve_cli.main(["cache", "clear", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"removed": None, "bytes": 0}
 
 
 def test_first_run_notice_after_the_delay_only(tmp_path):

@@ -243,3 +243,12 @@ ENVSPACE_DEFAULT_VS_CONVERGED = 1e-3
 #: equilibria (tip rotation) and statuses.
 QS_FAST_RESIDUAL_REL = 1e-9
 QS_FAST_WALK_THETA = 1e-10
+
+# --- simulate's event location (2026-12-18) ------------------------------------------------
+#: The ejection time [T0] of simulate's defaults against the reference route (solve_ivp's
+#: located event, N = 12) on fast ejections. Measured 2.0e-6 (q 0.6, 0.35 rad, lhat 0.3, ramp
+#: to 0.8 over 1 T0) and 1.5e-4 (q 0.59, 0.17 rad, lhat 0.71); before the location the
+#: kernel's stop at a substep end was 0.011 T0 late there.
+SIMULATE_EVENT_TIME = 1e-3
+#: How far the last row's exit coordinate at an ejection is past -lhat [lbar] (before: 0.035).
+SIMULATE_EVENT_EXIT = 1e-9
