@@ -496,14 +496,19 @@ def reset_drawn(template, scene_tab, draws, consts, episode, tab, bounds, obs, i
 def scene_goal(task, alpha, k, straight_tol):
     """The oracle's per-scene numbers at tilt ``alpha`` [rad]: ``(p_goal, u2_track_max,
     theta_track_max)``. Restabilize and Tilt: ``p_goal`` = :func:`goal_load` (``nan`` where
-    the scene has none); Track: ``p_goal`` the load at the end of the rising path
+    the scene has none, or where it is not below full insertion ``1/cos(alpha)``); Track: ``p_goal`` the load at the end of the rising path
     (:func:`low_branch_extent`) with its deflection and tip rotation."""
     if task == TASK_TRACK:
         th_end, u2m = low_branch_extent(alpha, k)
         if not (u2m > 0.0):
             return np.nan, 0.0, 0.0
         return cf.branch_loads(th_end, alpha, k)[0], u2m, th_end
-    return goal_load(alpha, k, straight_tol), 0.0, 0.0
+    g = goal_load(alpha, k, straight_tol)
+    # a goal an episode can reach: below full insertion, p = 1/cos(alpha) (the reset's test,
+    # _restabilize_reset); above about 74.6 deg at q = 0.3 Tilt's goal load is not
+    if not (g > 0.0 and g < 1.0 / math.cos(alpha)):
+        return np.nan, 0.0, 0.0
+    return g, 0.0, 0.0
 
 
 @numba.njit(cache=True)
@@ -869,8 +874,8 @@ def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs
     """One control step of the adaptive fidelity (``model="auto"``): quasistatic while its
     validity estimate ``delta`` (:func:`step_qs`) is at most ``validity_tol``; on the first
     step where it is not, the Ritz model is started from the equilibrium at the step's start
-    with the velocity of the equilibrium under the step's controls, ``(q_eq(p1, a1) -
-    q_eq(p0, a0)) / dt``, and integrated (:func:`step_dyn_model`'s physics); it hands back
+    with the velocity the quasistatic model had over the previous step, ``(q_eq(p0, a0) -
+    q_eq(p_prev, a_prev)) / dt`` (at rest on an episode's first step), and integrated (:func:`step_dyn_model`'s physics); it hands back
     to the quasistatic model once ``|l_in - l_eq| + |u2 - u2_eq| <= settle_tol`` has held
     for ``consts[C_SETTLE_HOLD]`` [T0] and ``delta`` is within ``validity_tol / 2``.
     ``info["dynamic_active"]`` says which ran this step. Returns the outcome."""
@@ -900,22 +905,29 @@ def step_auto_model(action, consts, episode, tab, bounds, model, proj, work, obs
             return out
         for i in range(qs.QS_STATE_SIZE):
             qst[i] = episode[E_QS_SAVE0 + i]
-        # switch: the equilibrium at (p0, a0) and its rate under the step's controls
+        # switch: the equilibrium at (p0, a0), moving as the quasi-static model moved it over
+        # the previous step, (q_eq(p0, a0) - q_eq(p0 - dt rate_p, a0 - dt rate_a)) / dt: the
+        # velocity is the past motion's, not the new controls' (a jump of the load rate
+        # changes the acceleration, not the velocity); at rest on an episode's first step.
+        # Before 2026-12-18 it was the rate under this step's controls: one full-throttle
+        # step from rest started the rod at 0.9 lbar/T0 (kinetic energy 0.68, 0.05 lbar off
+        # the reference model after one step, up to 0.5 lbar later)
         q0 = np.empty(n)
-        q1 = np.empty(n)
         _equilibrium_coordinates(q0, episode, p0, a0, consts, model, proj, work)
-        for i in range(n):
-            q1[i] = q0[i]
-        ok = True
-        trial1 = q1.copy()
-        Kmat = np.empty((n, n))
-        grad = np.empty(n)
-        it = _static_newton(trial1, p1 * consts[C_K], a1, consts[C_DYP0:C_DYP0 + 3], model, work,
-                            1e-10, 30, Kmat, grad)
-        ok = it >= 0
+        pm = p0 - dt * episode[E_PRATE]
+        am = a0 - dt * episode[E_ARATE]
+        moving = episode[E_STEPS] > 0.0 and (pm != p0 or am != a0)
+        ok = moving
+        trial1 = q0.copy()
+        if moving:
+            Kmat = np.empty((n, n))
+            grad = np.empty(n)
+            it = _static_newton(trial1, pm * consts[C_K], am, consts[C_DYP0:C_DYP0 + 3], model,
+                                work, 1e-10, 30, Kmat, grad)
+            ok = it >= 0
         for i in range(n):
             y[i] = q0[i]
-            y[n + i] = (trial1[i] - q0[i]) / dt if ok else 0.0
+            y[n + i] = (q0[i] - trial1[i]) / dt if ok else 0.0
         episode[E_MODE] = 1.0
         episode[E_SETTLED_TIME] = 0.0
         episode[E_SWITCHES] += 1.0

@@ -34,22 +34,24 @@ TILT_MAX = 0.5 * math.pi - 1e-6
 
 def check_number(name, value, *args, **kwargs):
     """:func:`check_real` that refuses strings (``"0.5"`` is not a number here)."""
-    if isinstance(value, (str, bytes)):
+    if isinstance(value, (str, bytes, bytearray)):
         raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
     return check_real(name, value, *args, **kwargs)
 
 
-def check_pair(name, value, low, high, unit=""):
-    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]; strings are refused."""
+def check_pair(name, value, low, high, unit="", note=""):
+    """A (lo, hi) pair or a scalar (lo = hi), each in [low, high]; strings are refused.
+    ``note`` (what the range is) ends the message once."""
     if np.ndim(value) == 0:
-        v = check_number(name, value, low, high, unit=unit)
+        v = check_number(name, value, low, high, unit=unit, note=note)
         return v, v
     vals = list(value)
     if len(vals) != 2:
         raise ValueError(f"{name} = {value!r} is not allowed; allowed: a number or a pair "
-                         f"(low, high) in [{low:g}, {high:g}] {unit}".rstrip())
-    lo = check_number(f"{name}[0]", vals[0], low, high, unit=unit)
-    hi = check_number(f"{name}[1]", vals[1], lo, high, unit=unit)
+                         f"(low, high) in [{low:g}, {high:g}] {unit}".rstrip()
+                         + (f" ({note})" if note else ""))
+    lo = check_number(f"{name}[0]", vals[0], low, high, unit=unit, note=note)
+    hi = check_number(f"{name}[1]", vals[1], lo, high, unit=unit, note=note)
     return lo, hi
 
 

@@ -185,6 +185,36 @@ def usable_tilts(task, q, straight_tol=0.01):
     return min(b + 1e-6, amax), amax
 
 
+def usable_working_tilts(q, straight_tol=0.01):
+    """The highest working tilt [rad] of Tilt with a goal at ``q``: above ``alpha_max(q)``
+    the goal (the straight rod at ``alpha_0`` after a restabilization below it, at a load
+    below full insertion ``1/cos(alpha_0)``) exists up to 43.2, 49.0, 57.1 and 72.9 deg at q
+    0.95, 0.6, 0.3 and 0.05; above it there is none. Found on a grid
+    of 64 tilts in (alpha_max, pi/2) and refined by bisection; moved inward by 1e-6 rad."""
+    from dynamics.equilibrium import alpha_max
+    from dynamics.params import spring_stiffness_from_q
+
+    from .arguments import TILT_MAX
+
+    amax = alpha_max(q).alpha_max
+    k = spring_stiffness_from_q(q)
+    grid = np.linspace(math.nextafter(amax, 2.0), TILT_MAX, 64)
+    ok = np.isfinite(_scene_goals("tilt", grid, k, straight_tol)[:, 0])
+    if ok.all():
+        return TILT_MAX
+    if not ok[0]:
+        return None
+    j = int(np.argmin(ok))  # the first tilt without a goal; grid[j - 1] has one
+    a, b = grid[j - 1], grid[j]
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        if np.isfinite(_scene_goals("tilt", [m], k, straight_tol)[0, 0]):
+            a = m
+        else:
+            b = m
+    return max(a - 1e-6, math.nextafter(amax, 2.0))
+
+
 class EnvConfig:
     """Checked arguments and derived constants of one task (shared by single and vector envs).
 
@@ -233,9 +263,19 @@ class EnvConfig:
         amax_deg = math.degrees(amax)
         if self.task == "tilt":
             default_alpha = amax + math.radians(3.0)
+            goal_hi = usable_working_tilts(self.q, self.straight_tol)
+            if goal_hi is None:
+                raise ValueError(f"q = {self.q:g} has no working tilt with a goal for task "
+                                 f"'tilt' (straight_tol = {self.straight_tol:g}); allowed: q in "
+                                 f"[{Q_RANGE[0]:g}, {Q_RANGE[1]:g}]")
             a = check_number("alpha", default_alpha if alpha is None else alpha, amax,
-                             _HALF_PI, low_open=True, high_open=True, unit="rad")
-            lo, hi = (a - math.radians(10.0), a) if self.tilt_range is None else self.tilt_range
+                             goal_hi, low_open=True, unit="rad",
+                             note=f"the working tilts with a goal at q = {self.q:g}: above "
+                             f"alpha_max, up to {math.degrees(goal_hi):.2f} deg")
+            # the default range: 10 deg below the working tilt, and at least 1 deg below
+            # alpha_max, so that every working tilt of the documented range is feasible
+            lo, hi = ((min(a - math.radians(10.0), amax - math.radians(1.0)), a)
+                      if self.tilt_range is None else self.tilt_range)
             lo = max(lo, ARGUMENTS["tilt_range"].low)
             if not lo < amax:
                 raise ValueError(
@@ -245,7 +285,7 @@ class EnvConfig:
             if not hi >= a:
                 raise ValueError(f"tilt_range[1] = {hi:g} rad is out of range; allowed: >= "
                                  f"alpha = {a:g} rad (the working tilt)")
-            self.usable_alpha = (math.nextafter(amax, 2.0), hi)
+            self.usable_alpha = (math.nextafter(amax, 2.0), min(hi, goal_hi))
         else:
             usable = usable_tilts(self.task, self.q, self.straight_tol)
             if usable is None:
@@ -258,9 +298,9 @@ class EnvConfig:
                 a = next(x for x in (math.radians(20.0), 0.75 * amax, 0.5 * (u_lo + u_hi))
                          if u_lo <= x <= u_hi)
             else:
-                a = check_number("alpha", alpha, u_lo, u_hi,
-                                 unit=f"rad (the tilts with a goal at q = {self.q:g}, "
-                                 f"straight_tol = {self.straight_tol:g})")
+                a = check_number("alpha", alpha, u_lo, u_hi, unit="rad",
+                                 note=f"the tilts with a goal at q = {self.q:g}, "
+                                 f"straight_tol = {self.straight_tol:g}")
             lo = hi = a
             # no tilt control: its settings as the kernel reads them
             self.max_tilt_rate = 0.0
@@ -274,10 +314,10 @@ class EnvConfig:
             self.alpha_range = (a, a)
         else:
             u_lo, u_hi = self.usable_alpha
-            unit = (f"rad (the usable tilts at q = {self.q:g}: "
-                    + ("above alpha_max, at most tilt_range[1])" if self.task == "tilt"
-                       else "those with a goal)"))
-            self.alpha_range = check_pair("alpha_range", alpha_range, u_lo, u_hi, unit)
+            note = (f"the usable tilts at q = {self.q:g}: "
+                    + ("above alpha_max, at most tilt_range[1]" if self.task == "tilt"
+                       else "those with a goal"))
+            self.alpha_range = check_pair("alpha_range", alpha_range, u_lo, u_hi, "rad", note)
         if self.task == "tilt":
             hi = max(hi, self.alpha_range[1])
         self.tilt_lo, self.tilt_hi = lo, hi
@@ -338,6 +378,41 @@ class EnvConfig:
         self.obs_high = (self.bounds[1] / self.obs_scale).astype(np.float32)
         self.observation_noise = self._noise(args["observation_noise"])
         self.consts_template = self._build_consts()
+        if self.task == "tilt" and not self.control_load and self.model_kind == "quasistatic":
+            self._check_fixed_ramp()
+
+    def _check_fixed_ramp(self):
+        """Tilt with ``control_load=False`` on the quasi-static model: refuse a fixed load
+        ramp that ends every episode on its first step (``quasistatic_invalid`` whatever the
+        tilt action, at either end of ``alpha_range``): at q 0.055 and 64.5 deg the default
+        20 T0 ramp has ``delta`` 0.063 > ``validity_tol`` 0.05 from the first step."""
+        episode = np.zeros(self.episode_size)
+        obs = np.zeros(kernels.NO, dtype=np.float32)
+        info = np.zeros(kernels.NI)
+        worst = 0.0  # the smallest first-step delta over the actions, largest over the tilts
+        for alpha in sorted(set(self.alpha_range)):
+            c = self.consts_template.copy()
+            self.apply_scene(c, dict(alpha=alpha, reference_period=self.reference_period[0],
+                                     reference_amplitude=self.reference_amplitude[0],
+                                     damping=self.damping))
+            best = math.inf
+            for a in (-1.0, 0.0, 1.0):
+                kernels.reset_scene(c, episode, self._table.tab, self.bounds, obs, info)
+                out = kernels.step_qs(np.array([a]), c, episode, self._table.tab, self.bounds,
+                                      obs, info)
+                if out != kernels.OUTCOME_QS_INVALID:
+                    best = -1.0
+                    break
+                best = min(best, info[kernels.I_DEVIATION])
+            worst = max(worst, best)
+        if worst > 0.0:
+            need = self.load_ramp_time * worst / self.validity_tol
+            raise ValueError(
+                f"load_ramp_time = {self.load_ramp_time:g} T0 is out of range with "
+                f"control_load=False on model='quasistatic': its fixed load ramp breaks the "
+                f"quasi-static validity on the first step whatever the tilt action (delta "
+                f"{worst:.3g} > validity_tol {self.validity_tol:g} at q = {self.q:g}); "
+                f"allowed: load_ramp_time > {need:.3g} T0, or model='auto'")
 
     def _noise(self, value):
         """``observation_noise``: one standard deviation, or one per observed quantity."""
@@ -514,10 +589,18 @@ class EnvConfig:
         lh = self.lhat
         rp = self.max_load_rate
         ra = max(self.max_tilt_rate, 1e-6)
-        pb = self.p_bound
-        common = [(0.0, pb), (-rp, rp), (0.0, _HALF_PI), (-ra, ra), (-lh, 1.0), (-4.0 - lh, 1.0),
-                  (-2.0, 2.0), (-2 * math.pi, 2 * math.pi), (-20.0, 20.0), (-50.0, 50.0),
-                  (-lh, 1.0), (-2.0, 2.0), (-10.0, 10.0)]
+        # the load's bound at every tilt an episode can have, a reset option's `alpha`
+        # included (up to the usable tilts' end; Tilt: its tilt range's): the space is fixed
+        # here, while the oracle's table grows only when an option asks
+        option_hi = self.tilt_hi if self.task == "tilt" else self.usable_alpha[1]
+        pb = max(self.p_bound, 1.0 / math.cos(max(option_hi, self.alpha_range[1])))
+        # the tip lies within the outside length L = 1 - l_in <= 1 + lhat of the exit:
+        # u1 = x_tip - 1 in [-2 - lhat, lhat], |u2| <= 1 + lhat (the bounds of lhat <= 1 kept)
+        u1_hi = max(1.0, lh)
+        u2_b = max(2.0, 1.0 + lh)
+        common = [(0.0, pb), (-rp, rp), (0.0, _HALF_PI), (-ra, ra), (-lh, 1.0), (-4.0 - lh, u1_hi),
+                  (-u2_b, u2_b), (-2 * math.pi, 2 * math.pi), (-20.0, 20.0), (-50.0, 50.0),
+                  (-lh, 1.0), (-u2_b, u2_b), (-10.0, 10.0)]
         extra = self.spec.extra_obs_bounds(pb)
         for i, (lo, hi) in enumerate(common + extra):
             b[0, i] = lo
@@ -540,8 +623,9 @@ class EnvConfig:
         ``rng`` in a fixed order (alpha, then the reference period, amplitude, damping).
 
         Options (all optional): ``alpha`` (a tilt [rad] or a range (lo, hi)),
-        ``reference_period`` [T0] and ``reference_amplitude`` (a number or a range; Track),
-        ``damping`` (a number or a range). Ranges are drawn uniformly. Returns a dict.
+        ``reference_period`` [T0] and ``reference_amplitude`` (a number or a range; Track
+        only: another task's reset refuses them, as its constructor does), ``damping`` (a
+        number or a range). Ranges are drawn uniformly. Returns a dict.
         """
         if not options:  # the fast path of every autoreset
             return dict(alpha=self._draw(rng, self.alpha_range),
@@ -549,16 +633,19 @@ class EnvConfig:
                         reference_amplitude=self._draw(rng, self.reference_amplitude),
                         damping=self.damping)
         options = dict(options)
-        allowed = {"alpha", "reference_period", "reference_amplitude", "damping"}
+        # the reference's options are Track's, as its constructor keywords are
+        allowed = {"alpha", "damping"} | ({"reference_period", "reference_amplitude"}
+                                          & set(TASK_ARGUMENTS[self.task]))
         for key in options:
             if key not in allowed:
-                raise ValueError(f"reset option {key!r} is not allowed; allowed: {sorted(allowed)}")
+                raise ValueError(f"reset option {key!r} is not allowed for task "
+                                 f"{self.task!r}; allowed: {sorted(allowed)}")
         if "alpha" in options:
             u_lo, u_hi = self.usable_alpha
             if self.task == "tilt":  # the tilt range is fixed at construction
                 u_hi = self.tilt_hi
-            a_range = check_pair("alpha", options["alpha"], u_lo, u_hi,
-                                 f"rad (the usable tilts at q = {self.q:g})")
+            a_range = check_pair("alpha", options["alpha"], u_lo, u_hi, "rad",
+                                 f"the usable tilts at q = {self.q:g}")
         else:
             a_range = self.alpha_range
         alpha = self._draw(rng, a_range)
@@ -859,8 +946,10 @@ class RodSleeveEnv(_import_gym().Env):
         if self._noisy:
             self._add_noise(self._obs)
         info = _make_info(self._info, out)
-        truncated = out == kernels.OUTCOME_RUNNING and self._steps >= self._time_limit
-        if truncated:
+        # as Gymnasium's TimeLimit: the step that reaches the limit is truncated even when
+        # it also terminates (both flags; the outcome stays the terminal one)
+        truncated = self._steps >= self._time_limit
+        if truncated and out == kernels.OUTCOME_RUNNING:
             info["outcome"] = kernels.OUTCOME_NAMES[kernels.OUTCOME_TRUNCATED]
         if self.render_mode == "human":
             self.render()

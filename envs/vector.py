@@ -44,6 +44,7 @@ its holder; a loop that keeps only the last step's outputs allocates nothing per
 from __future__ import annotations
 
 import sys
+from numbers import Integral
 from typing import Any
 
 import numba
@@ -120,6 +121,24 @@ if kernels.OUTCOME_RUNNING != 0:  # pragma: no cover
     raise ImportError(f"envs.vector needs OUTCOME_RUNNING = 0, not {kernels.OUTCOME_RUNNING}")
 
 
+def _row_seeds(seed, num_envs):
+    """The rows' seeds of ``reset(seed=seed)``: ``seed + i`` for an int, the entries of a
+    list of ``num_envs`` ints; each a non-negative int, as Gymnasium's ``np_random`` wants
+    (a string, a float or a flag is a ``ValueError``, not parsed or truncated)."""
+    def one(name, x):
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, Integral) or x < 0:
+            raise ValueError(f"{name} = {x!r} is not allowed; allowed: a non-negative int")
+        return int(x)
+    if isinstance(seed, (list, tuple, np.ndarray)):
+        seeds = [one(f"seed[{i}]", x) for i, x in enumerate(seed)]
+        if len(seeds) != num_envs:
+            raise ValueError(f"seed has {len(seeds)} entries; allowed: an int or "
+                             f"{num_envs} ints")
+        return seeds
+    first = one("seed", seed)
+    return [first + i for i in range(num_envs)]
+
+
 @numba.njit(cache=True)
 def _settle(steps, outcome, fresh, max_steps, rewards, terminated, truncated, outcome_out,
             autoreset):
@@ -145,11 +164,13 @@ def _settle(steps, outcome, fresh, max_steps, rewards, terminated, truncated, ou
         steps[b] = s
         outcome[b] = o
         te = np.uint8(o != kernels.OUTCOME_RUNNING)
-        tr = np.uint8(s >= limit) & (te ^ np.uint8(1))
+        # as Gymnasium's TimeLimit: the step that reaches the limit is truncated even when
+        # it also terminates (both flags set); its outcome stays the terminal one
+        tr = np.uint8(s >= limit)
         rewards[b] = 0.0 if f else rewards[b]
         terminated[b] = te
         truncated[b] = tr
-        outcome_out[b] = o if tr == 0 else kernels.OUTCOME_TRUNCATED
+        outcome_out[b] = o + (tr & (te ^ np.uint8(1))) * kernels.OUTCOME_TRUNCATED
         a = te | tr
         autoreset[b] = a
         n_reset += a
@@ -284,13 +305,7 @@ class RodSleeveVectorEnv(VectorEnv):
     def _seed(self, seed):
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (1 << 31))
-        if isinstance(seed, (list, tuple, np.ndarray)):
-            seeds = [int(s) for s in seed]
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed has {len(seeds)} entries; allowed: an int or "
-                                 f"{self.num_envs} ints")
-        else:
-            seeds = [int(seed) + i for i in range(self.num_envs)]
+        seeds = _row_seeds(seed, self.num_envs)
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
 
@@ -378,13 +393,7 @@ class RodSleeveVectorEnv(VectorEnv):
             raise RuntimeError("a partial reset needs a full reset() first")
         mask = mask.copy()
         if seed is not None:
-            if isinstance(seed, (list, tuple, np.ndarray)):
-                seeds = [int(x) for x in seed]
-                if len(seeds) != B:
-                    raise ValueError(f"seed has {len(seeds)} entries; allowed: an int or {B} "
-                                     "ints")
-            else:
-                seeds = [int(seed) + i for i in range(B)]
+            seeds = _row_seeds(seed, B)
             for i in np.flatnonzero(mask):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         if options:

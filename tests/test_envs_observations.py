@@ -105,3 +105,65 @@ def test_layout_constants_are_what_numba_compiles():
     env = gymnasium.make("RodSleeve/Restabilize-v0", model="quasistatic")
     _, info = env.reset(seed=0)
     assert env.unwrapped._consts[kernels.C_P_GOAL] == info["p_goal"]
+
+
+def test_positions_are_inside_their_bounds_for_a_long_rod():
+    """The tip's bounds follow ``lhat`` (docs/envs.md: ``u1`` in [-4 - lhat, max(1, lhat)],
+    ``|u2| <= max(2, 1 + lhat)``): with 2 lbar in the sleeve, random actions take the tip
+    past the old bounds (``u1`` 1, ``|u2|`` 2) while the rod is still in the sleeve, and the
+    observation then was clipped."""
+    env = gymnasium.make("RodSleeve/Restabilize-v0", q=0.6, lhat=2.0, alpha=0.12, dt=0.25)
+    cfg = env.unwrapped.config
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    peak = {"u1": -np.inf, "u2": 0.0}
+    for _ in range(6000):
+        obs, _, te, tr, info = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+        if info["outcome"] == "running":
+            for i, key in RAW_IN_INFO.items():
+                if key in ("l_in", "u1", "u2", "l_eq", "u2_eq"):
+                    assert cfg.bounds[0, i] <= info[key] <= cfg.bounds[1, i], (key, info[key])
+            peak["u1"] = max(peak["u1"], info["u1"])
+            peak["u2"] = max(peak["u2"], abs(info["u2"]))
+        if te or tr:
+            env.reset()
+    assert peak["u1"] > 1.0 and peak["u2"] > 2.0, peak  # the old bounds would have clipped
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_the_load_bound_covers_the_tilts_a_reset_option_may_ask_for(env_id):
+    """A reset option's tilt at the usable tilts' end (Tilt: ``tilt_range[1]``) is inside the
+    space fixed at construction: its goal load (obs 13 or 14) is not clipped."""
+    env = gymnasium.make(env_id, model="quasistatic", q=0.05)
+    cfg = env.unwrapped.config
+    top = cfg.tilt_hi if cfg.task == "tilt" else cfg.usable_alpha[1]
+    obs, info = env.reset(seed=0, options={"alpha": top})
+    assert env.observation_space.contains(obs)
+    if cfg.task != "track":
+        i = 13 if cfg.task == "restabilize" else 14
+        assert obs[i] * np.float32(cfg.obs_scale[i]) == np.float32(info["p_goal"])
+        assert info["p_goal"] < cfg.bounds[1, i]
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+@pytest.mark.parametrize("model", ["quasistatic", "modal"])
+def test_every_info_value_is_finite_but_a_missing_saddle(env_id, model):
+    """``info["saddle"]`` is ``+inf`` where the load has no saddle (dynamic models) and 0 on
+    the quasi-static model, which does not use it; every other value is finite
+    (docs/envs.md, Observation)."""
+    env = gymnasium.make(env_id, model=model)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    saw_inf = False
+    for _ in range(200):
+        _, _, te, tr, info = env.step(rng.uniform(-1, 1, env.action_space.shape)
+                                      .astype(np.float32))
+        for key, value in info.items():
+            if isinstance(value, float) and key != "saddle":
+                assert np.isfinite(value), (key, value)
+        s = info["saddle"]
+        assert (s == 0.0) if model == "quasistatic" else (np.isfinite(s) or s == np.inf), s
+        saw_inf |= s == np.inf
+        if te or tr:
+            env.reset()
+    assert saw_inf == (model != "quasistatic")

@@ -77,3 +77,20 @@ def test_seeded_env_resets_unchanged(env_id):
     for i in range(3):
         o, _ = env.reset(seed=11 + i)
         assert np.array_equal(o, vobs[i])
+
+
+def test_vector_reset_refuses_seeds_that_are_not_ints():
+    """A string, a float, a flag or a negative seed is a ``ValueError`` naming ``seed``, not
+    parsed or truncated (before 2026-12-18 ``"7"`` and ``7.9`` were read as 7); numpy ints
+    are ints."""
+    vec = gymnasium.make_vec("RodSleeve/Restabilize-v0", num_envs=2,
+                             vectorization_mode="vector_entry_point", model="quasistatic")
+    vec.reset(seed=0)  # a partial reset needs a full one first
+    for bad in ("7", 7.9, True, -1, [1, "2"], [1, 2.5]):
+        with pytest.raises(ValueError, match=r"^seed(\[1\])? = .* allowed: a non-negative int"):
+            vec.reset(seed=bad)
+        with pytest.raises(ValueError, match=r"^seed(\[1\])? = "):
+            vec.reset(seed=bad, options={"reset_mask": np.array([True, False])})
+    o1, _ = vec.reset(seed=np.int64(3))
+    o2, _ = vec.reset(seed=[3, 4])
+    assert np.array_equal(o1, o2)

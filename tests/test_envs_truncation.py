@@ -120,3 +120,31 @@ def test_a_bare_env_has_gymnasiums_spec_slot():
     assert TimeLimit(env, 5).spec is None
     made = gymnasium.make(IDS[1], model="quasistatic", max_episode_steps=5)
     assert made.spec.max_episode_steps == 5 and made.unwrapped.spec.id == IDS[1]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_a_step_that_terminates_at_the_limit_is_truncated_too(env_id):
+    """As Gymnasium's ``TimeLimit``: the step that reaches the limit returns ``truncated =
+    True`` even when it also terminates, and keeps the terminal outcome; the same flags on
+    ``make``, a bare env with its own limit, the native vector env and the sync vector env
+    (before 2026-12-18 the native vector env and the bare env returned ``truncated = False``
+    there, ``make`` ``True``). Full throttle on the quasi-static model ends the first step
+    (``quasistatic_invalid``)."""
+    one = np.ones((1,) + gymnasium.make(env_id).action_space.shape, dtype=np.float32)
+    got = []
+    for env in (gymnasium.make(env_id, model="quasistatic", max_episode_steps=1),
+                {IDS[0]: RestabilizeEnv, IDS[1]: TiltEnv, IDS[2]: TrackEnv}[env_id](
+                    model="quasistatic", max_episode_steps=1)):
+        env.reset(seed=0)
+        _, _, te, tr, info = env.step(one[0])
+        got.append((bool(te), bool(tr), info["outcome"]))
+    for mode in ("vector_entry_point", "sync"):
+        vec = gymnasium.make_vec(env_id, num_envs=1, vectorization_mode=mode,
+                                 model="quasistatic", max_episode_steps=1)
+        vec.reset(seed=0)
+        _, _, te, tr, info = vec.step(one)
+        name = info["outcome"][0]
+        got.append((bool(te[0]), bool(tr[0]),
+                    name if isinstance(name, str) else kernels.OUTCOME_NAMES[int(name)]))
+    assert got[0][:2] == (True, True) and got[0][2] not in ("running", "truncated"), got
+    assert got == [got[0]] * 4, got

@@ -35,11 +35,11 @@ def _settle_reference(steps, outcome, fresh, rewards_in, max_steps):
         out["steps"][b] = s
         o = int(outcome[b])
         terminated = o != kernels.OUTCOME_RUNNING
-        truncated = max_steps > 0 and s >= max_steps and not terminated
+        truncated = max_steps > 0 and s >= max_steps  # as TimeLimit: also when terminated
         out["rewards"][b] = rewards_in[b]
         out["terminated"][b] = terminated
         out["truncated"][b] = truncated
-        out["outcome_out"][b] = kernels.OUTCOME_TRUNCATED if truncated else o
+        out["outcome_out"][b] = kernels.OUTCOME_TRUNCATED if truncated and not terminated else o
         out["autoreset"][b] = terminated or truncated
     return out
 
@@ -77,8 +77,9 @@ def test_settle_equals_the_python_reference(B, max_steps):
 
 
 def test_settle_time_limit_and_termination_at_once():
-    """A row that terminates on the step that reaches the limit is terminated, not truncated,
-    and reports its own outcome."""
+    """A row that terminates on the step that reaches the limit is terminated and truncated
+    (as Gymnasium's TimeLimit and the single env through ``make``; before 2026-12-18 it was
+    terminated only) and reports its own outcome."""
     steps = np.array([4, 4, 3], np.int64)
     outcome = np.array([kernels.OUTCOME_EJECTED, 0, 0], np.int64)
     fresh = np.zeros(3, bool)
@@ -86,7 +87,7 @@ def test_settle_time_limit_and_termination_at_once():
     oo = np.zeros(3, np.int64)
     n = _settle(steps, outcome, fresh.view(np.uint8), 5, np.ones(3), te.view(np.uint8),
                 tr.view(np.uint8), oo, ar.view(np.uint8))
-    assert te.tolist() == [True, False, False] and tr.tolist() == [False, True, False]
+    assert te.tolist() == [True, False, False] and tr.tolist() == [True, True, False]
     assert oo.tolist() == [kernels.OUTCOME_EJECTED, kernels.OUTCOME_TRUNCATED, 0]
     assert ar.tolist() == [True, True, False] and n == 2 and steps.tolist() == [5, 5, 4]
 
