@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 
 #: (module, function) pairs that register subcommands; missing modules are skipped so that a
@@ -40,31 +41,12 @@ _REGISTRARS = (
 #: Commands that compile no kernel (no compile notice).
 _NO_KERNELS = ("cache",)
 
-#: Exit status after a closed output pipe (128 + SIGPIPE).
-EXIT_BROKEN_PIPE = 141
-
-
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Defaults in every help (``(default: X)``), except for flags and unset options."""
-
-    def _get_help_string(self, action):
-        if action.default in (None, False, argparse.SUPPRESS) or isinstance(
-            action, (argparse._StoreTrueAction, argparse._VersionAction, argparse._HelpAction)
-        ):
-            return action.help
-        return super()._get_help_string(action)
-
-
-class CommandParser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are one line (``rodsleeve path: error: ...``)
-    and whose help shows the defaults."""
-
-    def __init__(self, *args, **kwargs):
-        kwargs.setdefault("formatter_class", HelpFormatter)
-        super().__init__(*args, **kwargs)
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+from dynamics.cli_parser import (  # noqa: E402,F401  (re-exported: rodsleeve_cli.X)
+    EXIT_BROKEN_PIPE,
+    CommandParser,
+    HelpFormatter,
+)
+from dynamics.cli_parser import quiet_broken_pipe as _quiet_broken_pipe  # noqa: E402
 
 
 def _version() -> str:
@@ -99,17 +81,6 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         getattr(mod, func)(sub)
     return parser
-
-
-def _quiet_broken_pipe() -> int:
-    """After EPIPE: point stdout at /dev/null so that the interpreter's final flush does
-    not raise again, and return :data:`EXIT_BROKEN_PIPE`."""
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-    except (OSError, ValueError):
-        pass
-    return EXIT_BROKEN_PIPE
 
 
 def main(argv=None) -> int:

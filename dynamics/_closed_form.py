@@ -29,7 +29,54 @@ FOUR_27 = 4.0 / 27.0
 GOLDEN = 0.3819660112501051  # (3 - sqrt 5) / 2
 
 
+#: pi - float(pi): the low part of pi in double-double.
+PI_LO = 1.2246467991473532e-16
+
+#: Below this gap ``pi - theta_l - alpha`` :func:`geometry` works with the gap itself
+#: (exact to rounding down to 1e-300); above it the ``phi``/``atan2`` form loses at most
+#: ~4e-11 in ``D`` and stays bit for bit what ``dynamics.quasistatic.residual`` computes.
+FAR_GAP_EXACT = 1e-5
+
+
 # --------------------------------------------------------------------------- geometry
+@numba.njit(cache=True)
+def far_gap(theta_l, alpha):
+    """``pi - theta_l - alpha`` to full relative precision where it is small.
+
+    Where the gap is small, ``math.pi - theta_l`` and then ``- alpha`` are exact (Sterbenz's
+    lemma: each pair is within a factor 2), and ``PI_LO`` restores the part of pi that
+    ``math.pi`` drops: the result is the gap of the two floats ``theta_l``, ``alpha``
+    themselves, rounded once.
+    """
+    return ((math.pi - theta_l) - alpha) + PI_LO
+
+
+@numba.njit(cache=True)
+def far_limit_state(alpha, k_hat, p):
+    """Tip state on the lower branch at load ``p`` in the limit ``theta_l + alpha -> pi``.
+
+    There ``eta -> 1``: ``l_eq = p c -> -p``, ``E(eta) - E(m, eta) -> 1 - sin(alpha/2)``
+    and ``cos m -> cos(alpha/2)``, while ``D = lambda (1 - l_eq) = lambda (1 + p)`` stays
+    finite in this form. The corrections are ``O(delta^2 ln delta)`` in
+    ``delta = pi - theta_l - alpha``: below the resolution of ``theta_l`` in double
+    precision (``delta < ~4e-16``, i.e. ``D > ~37``) these are the states to rounding.
+    Returns ``(l_eq, u1, u2, exit_curvature)`` as :func:`tip_state`.
+    """
+    lam = math.sqrt(k_hat * p)
+    if lam == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    ca = math.cos(alpha)
+    sa = math.sin(alpha)
+    sm = math.sin(0.5 * alpha)
+    cm = math.cos(0.5 * alpha)
+    D = lam * (1.0 + p)
+    dE = 1.0 - sm
+    x_tip = (ca * (2.0 * dE - D) + 2.0 * sa * cm) / lam
+    y_tip = (2.0 * ca * cm + sa * (D - 2.0 * dE)) / lam
+    kappa0 = lam * math.sqrt(2.0 * (ca + 1.0))
+    return -p, x_tip - 1.0, y_tip, kappa0
+
+
 @numba.njit(cache=True)
 def geometry(theta_l, alpha):
     """Elliptic quantities of the first-mode elastica with tip rotation ``theta_l``.
@@ -38,19 +85,40 @@ def geometry(theta_l, alpha):
     ``D = K(eta) - F(m, eta)`` and ``dE = E(eta) - E(m, eta)``.
     """
     phi = theta_l + alpha
-    eta = math.sin(0.5 * phi)
-    c = math.cos(phi)
+    gap = far_gap(theta_l, alpha) if phi > 0.5 * math.pi else 1.0
+    near_pi = gap < FAR_GAP_EXACT
+    if near_pi:
+        # near phi = pi everything depends on delta = pi - phi, which ``pi - phi`` itself
+        # gives only to ~4e-16 absolute (an O(1e-4) relative error in D at delta = 1e-13,
+        # where the far branch of stiff springs ejects): :func:`far_gap` gives it exactly
+        d = max(gap, 0.0)
+        eta = math.cos(0.5 * d)
+        k_prime = math.sin(0.5 * d)
+        c = -math.cos(d)
+    else:
+        eta = math.sin(0.5 * phi)
+        k_prime = math.cos(0.5 * phi)
+        c = math.cos(phi)
     if eta == 0.0:  # the straight perfect rod: m = 0, K = E = pi/2
         return 0.0, 1.0, 0.0, 1.0, 0.5 * math.pi, 0.5 * math.pi
     sin_m = math.sin(0.5 * alpha) / eta
     # eta^2 - sin^2(alpha/2) = sin(theta_l/2) sin(theta_l/2 + alpha): no cancellation
     cos_m = math.sqrt(max(math.sin(0.5 * theta_l) * math.sin(0.5 * theta_l + alpha), 0.0)) / eta
-    k_prime = math.cos(0.5 * phi)
-    psi = math.atan2(cos_m, k_prime * sin_m)
-    # F(psi, eta), E(psi, eta) in Carlson form with 1 - eta^2 sin^2 psi written as
-    # cos^2 psi + k'^2 sin^2 psi, which keeps its accuracy as phi -> pi (eta -> 1)
-    s = math.sin(psi)
-    cc = math.cos(psi) ** 2
+    # tan psi = cos_m / (k' sin_m). F(psi, eta), E(psi, eta) in Carlson form with
+    # 1 - eta^2 sin^2 psi written as cos^2 psi + k'^2 sin^2 psi, which keeps its accuracy
+    # as phi -> pi (eta -> 1)
+    if near_pi:
+        # sin psi and cos psi from the two legs, not through atan2: cos(psi) near pi/2
+        # would keep only an absolute accuracy of ~1e-16
+        leg = k_prime * sin_m
+        hyp = math.hypot(cos_m, leg)
+        s = cos_m / hyp
+        cc = (leg / hyp) ** 2
+    else:
+        # (bit for bit the formula that dynamics.quasistatic.residual mirrors)
+        psi = math.atan2(cos_m, k_prime * sin_m)
+        s = math.sin(psi)
+        cc = math.cos(psi) ** 2
     delta = cc + (k_prime * s) ** 2
     rf = carlson_rf(cc, delta, 1.0)
     D = s * rf
@@ -126,7 +194,11 @@ def branch_loads(theta_l, alpha, k_hat):
     if c > 0.0:
         w = c * R
         if w > FOUR_27:
-            return np.nan, np.nan
+            # past the fold, unless by rounding only (at the fold itself; at alpha = 0,
+            # q = 1 the bifurcation is at the fold: w = 4/27 (1 - 3 theta_l^2/8))
+            if w > FOUR_27 * (1.0 + 8.0 * 2.2e-16):
+                return np.nan, np.nan
+            w = FOUR_27
         t_low, t_high = cubic_t_roots(w)
         return t_low / c, t_high / c
     return single_root(-c, R), np.nan
@@ -177,7 +249,7 @@ def _eval(kind, x, alpha, k_hat, p, target):
         return fold_function(x, alpha) - target
     if kind == 2:  # l_eq on the lower branch + lhat (ejection where zero)
         pl, pu = branch_loads(x, alpha, k_hat)
-        return pl * math.cos(x + alpha) + target
+        return pl * geometry(x, alpha)[1] + target
     if kind == 3:  # p on the lower branch minus a target load
         pl, pu = branch_loads(x, alpha, k_hat)
         return pl - target

@@ -26,10 +26,10 @@ __all__ = ["BOUNDS", "add_oracle_parsers", "print_table", "emit"]
 BOUNDS = {
     "q": (1e-3, 100.0),
     "lhat": (0.0, 100.0),
-    "p": (0.0, 1e6),
-    "points": (2, 10_000),
-    "q_points": (1, 1000),
-    "alpha_points": (1, 1000),
+    "p": (0.0, 1e5),
+    "points": (4, 10_000),  # two on each side of a snap (equilibrium.MIN_PATH_POINTS)
+    "q_points": (2, 1000),  # a map is a grid: two values at least on each axis
+    "alpha_points": (2, 1000),
 }
 
 
@@ -95,10 +95,17 @@ def _run_alpha_max(args) -> int:
     from .equilibrium import alpha_max
 
     r = alpha_max(_num("q", args.q))
-    payload = {"q": r.q, "alpha_max_deg": r.alpha_max_deg, "max_deflection": r.max_deflection,
-               "p_at_max_deflection": r.p_at_max_deflection, "message": r.message}
+    none = r.status == 2  # q >= 1: no restabilization, so no alpha_max and no deflection
+    payload = {"q": r.q, "alpha_max_deg": None if none else r.alpha_max_deg,
+               "max_deflection": None if none else r.max_deflection,
+               "p_at_max_deflection": None if none else r.p_at_max_deflection,
+               "restabilizes": not none, "status": r.status, "message": r.message}
 
     def table():
+        if r.status == 2:  # no restabilization: no loop, no largest deflection
+            print(f"q = {r.q:g}: alpha_max = none: no restabilization for q >= 1 "
+                  "(the perfect system buckles)")
+            return
         print_table([[r.q, r.alpha_max_deg, r.max_deflection, r.p_at_max_deflection]],
                     ["q", "alpha_max [deg]", "max u2/lbar", "at p"])
         if r.status:
@@ -115,12 +122,17 @@ def _run_path(args) -> int:
     alpha = math.radians(_deg(args.alpha_deg))
     plot = _png("plot", args.plot)
     path = loading_path(q, alpha, points, lhat, stability=not args.no_stability)
+    stable = None
+    if path.stable is not None:  # null where omega2_1 could not be computed (status 3)
+        stable = [bool(s) if math.isfinite(w) else None
+                  for s, w in zip(path.stable, path.omega2_1)]
     payload = {
         "q": path.q, "alpha_deg": math.degrees(path.alpha), "lhat": path.lhat,
         "restabilizes": path.restabilizes, "p": path.p, "theta_l": path.theta_l, "u1": path.u1,
         "u2": path.u2, "l_eq": path.l_eq, "F_c": path.F_c,
-        "stable": None if path.stable is None else path.stable,
+        "stable": stable,
         "omega2_1": None if path.omega2_1 is None else path.omega2_1,
+        "success": path.success, "status": path.status, "message": path.message,
         "events": [{"kind": e.kind, "p": e.p, "theta_l": e.theta_l, "index": e.index,
                     "theta_l_after": e.theta_l_after} for e in path.events],
     }
@@ -130,13 +142,15 @@ def _run_path(args) -> int:
               f"{'restabilizes' if path.restabilizes else 'does not restabilize'}")
         step = max(1, len(path.p) // 20)
         rows = []
-        for i in list(range(0, len(path.p), step)) + [len(path.p) - 1]:
+        for i in sorted(set(range(0, len(path.p), step)) | {len(path.p) - 1}):
             rows.append([path.p[i], path.theta_l[i], path.u1[i], path.u2[i], path.l_eq[i],
-                         None if path.stable is None else bool(path.stable[i])])
+                         None if stable is None else stable[i]])
         print_table(rows, ["p", "theta_l [rad]", "u1", "u2", "l_eq", "stable"])
         for e in path.events:
             after = "" if e.theta_l_after is None else f" -> theta_l = {e.theta_l_after:.6g}"
             print(f"event {e.kind}: p = {e.p:.6g}, theta_l = {e.theta_l:.6g}{after}")
+        if path.status:
+            print(path.message)
 
     if plot:
         from .cli_io import OutputSet
@@ -189,7 +203,7 @@ def _run_map(args) -> int:
     q_max = check_real("q_max", args.q_max, q_min, BOUNDS["q"][1])
     q_points, alpha_points = _count("q_points", args.q_points), _count("alpha_points",
                                                                       args.alpha_points)
-    alpha_top = _deg(args.alpha_max_deg)
+    alpha_top = _deg(args.alpha_max_deg, "alpha_max_deg")
     plot = check_output_file("plot", args.plot, (".png",))
     out_json = check_output_file("out_json", args.out_json)
     if plot.resolve() == out_json.resolve():
@@ -228,11 +242,12 @@ def _run_figures(args) -> int:
     return 0
 
 
-def _deg(value):
-    """Validate a tilt in degrees (the command line's unit) before converting."""
+def _deg(value, name="alpha_deg"):
+    """Validate a tilt in degrees (the command line's unit) before converting; ``name`` is
+    the option's (``alpha_max_deg`` for ``--alpha-max-deg``)."""
     from .validation import check_real
 
-    return check_real("alpha_deg", value, 0.0, 90.0, high_open=True, unit="deg")
+    return check_real(name, value, 0.0, 90.0, high_open=True, unit="deg")
 
 
 def add_oracle_parsers(subparsers) -> None:
@@ -251,9 +266,12 @@ def add_oracle_parsers(subparsers) -> None:
     p.add_argument("--q", type=float, required=True, help="stiffness ratio q, in [1e-3, 100]")
     p.add_argument("--alpha-deg", type=float, required=True, help="tilt [deg] in [0, 90)")
     p.add_argument("--lhat", type=float, default=0.5,
-                   help="inside length lhat/lbar, in [0, 100] (dynamics only: frequencies)")
+                   help="inside length lhat/lbar, in [0, 100]: the rod is ejected where "
+                   "l_eq = -lhat (so lhat moves the ejection point); also the frequencies")
     p.add_argument("--points", type=int, default=200,
-                   help=f"number of points along the path, in [2, {BOUNDS['points'][1]}]")
+                   help=f"number of points along the path, exactly, in [{BOUNDS['points'][0]}, "
+                   f"{BOUNDS['points'][1]}]; the events are points of the path (a snap is two "
+                   "points at the same load)")
     p.add_argument("--no-stability", action="store_true", help="skip the vibration analysis")
     _add_common(p)
     p.set_defaults(func=_run_path)
@@ -263,9 +281,10 @@ def add_oracle_parsers(subparsers) -> None:
                               "lowest omega^2/Omega^2 and stability (paper Secs. III.A-B).")
     p.add_argument("--q", type=float, required=True, help="stiffness ratio q, in [1e-3, 100]")
     p.add_argument("--alpha-deg", type=float, required=True, help="tilt [deg] in [0, 90)")
-    p.add_argument("--p", type=float, required=True, help="load P/(k lbar), in [0, 1e6]")
+    p.add_argument("--p", type=float, required=True, help="load P/(k lbar), in [0, 1e5]")
     p.add_argument("--lhat", type=float, default=0.5,
-                   help="inside length lhat/lbar, in [0, 100] (dynamics only: frequencies)")
+                   help="inside length lhat/lbar, in [0, 100]: equilibria with l_eq <= -lhat "
+                   "(out of the sleeve) are not listed; also the frequencies")
     _add_common(p)
     p.set_defaults(func=_run_equilibria)
 
@@ -276,11 +295,12 @@ def add_oracle_parsers(subparsers) -> None:
                    help="smallest q of the grid, in [1e-3, 100]")
     p.add_argument("--q-max", type=float, default=1.0, help="largest q of the grid, in [q-min, 100]")
     p.add_argument("--q-points", type=int, default=100,
-                   help=f"number of q values, in [1, {BOUNDS['q_points'][1]}]")
+                   help=f"number of q values, in [{BOUNDS['q_points'][0]}, {BOUNDS['q_points'][1]}]")
     p.add_argument("--alpha-max-deg", type=float, default=90.0 - 1e-9,
                    help="largest tilt of the grid [deg], in [0, 90)")
     p.add_argument("--alpha-points", type=int, default=100,
-                   help=f"number of tilts, in [1, {BOUNDS['alpha_points'][1]}]")
+                   help=f"number of tilts, in [{BOUNDS['alpha_points'][0]}, "
+                   f"{BOUNDS['alpha_points'][1]}]")
     p.add_argument("--plot", metavar="FILE", default="restabilization_map.png",
                    help="PNG figure to write (its folder must exist)")
     p.add_argument("--out-json", metavar="FILE", default="restabilization_map.json",

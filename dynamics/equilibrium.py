@@ -57,12 +57,27 @@ STATUS_MESSAGES = {
     1: "The load is at or beyond full insertion (p >= 1/cos(alpha)): only far-branch "
     "equilibria exist, if any.",
     2: "No restabilization for q >= 1 (the perfect system buckles): alpha_max = 0.",
+    3: "Stability not computed near ejection: the far branch is a hairpin at the exit "
+    "(K - F = lambda (1 + p) too large) that the vibration method cannot integrate.",
 }
+
+#: Smallest number of points of a loading path: two on each side of a snap (the last load
+#: before the jump and the first after it), or the start, the fold and the end of a loop.
+MIN_PATH_POINTS = 4
 
 
 # --------------------------------------------------------------------------- validation
+#: The oracle's q range: below 1e-12 the largest deflection at alpha_max loses its
+#: sqrt(q) scaling to rounding (5.06e-11 for 4.94e-11 at 1e-20, 2.48 lbar at 1e-50); the
+#: top is the cantilever limit the peers' benchmark uses (q = 1e8, a locked exit) and more.
+Q_RANGE = (1e-12, 1e12)
+#: The largest load: at p = 1e6 (q 30, 0.3 rad) the root of the far branch fails its own
+#: equilibrium check by rounding; 1e5 holds on a grid of q in [1e-3, 100] and six tilts.
+P_MAX = 1e5
+
+
 def _check_q(q):
-    return check_real("q", q, 0.0, low_open=True)
+    return check_real("q", q, *Q_RANGE)
 
 
 def _check_alpha(alpha):
@@ -70,7 +85,7 @@ def _check_alpha(alpha):
 
 
 def _check_p(p):
-    return check_real("p", p, 0.0)
+    return check_real("p", p, 0.0, P_MAX)
 
 
 def _check_lhat(lhat):
@@ -295,21 +310,59 @@ class BranchCurves:
 _GRID_CACHE: dict = {}
 
 
+def _far_top(alpha: float) -> float:
+    """The largest float ``theta_l < pi - alpha`` whose gap ``pi - theta_l - alpha`` is
+    positive: the last tip rotation that double precision resolves (gap about 1e-16)."""
+    th = math.nextafter(math.pi - alpha, 0.0)
+    while cf.far_gap(th, alpha) <= 0.0:
+        th = math.nextafter(th, 0.0)
+    return th
+
+
 def _theta_grid(alpha: float) -> np.ndarray:
-    key = round(alpha, 15)
-    g = _GRID_CACHE.get(key)
+    """The scan grid of :func:`equilibria`, ending at :func:`_far_top` (no node past it)."""
+    g = _GRID_CACHE.get(alpha)
     if g is None:
         if len(_GRID_CACHE) > 256:
             _GRID_CACHE.clear()
+        top = _far_top(alpha)
         g = cf.theta_grid(alpha, 400, 40)
-        _GRID_CACHE[key] = g
+        g = np.unique(np.append(g[g < top], top))
+        _GRID_CACHE[alpha] = g
     return g
+
+
+#: Far-branch states with ``pi - theta_l - alpha`` below this are computed in the limit
+#: ``eta -> 1`` (:func:`dynamics._closed_form.far_limit_state`, whose error is
+#: ``O(delta^2 ln delta)``, below 1e-16 here): there the tip rotation, a float near
+#: ``pi - alpha``, is quantized (one ulp is a relative step of ~1e-4 in the load at
+#: ``delta = 1e-13``) and stops existing as a separate float below ``delta ~ 4e-16``.
+FAR_LIMIT_GAP = 1e-9
+
+
+def _is_far_limit(theta_l: float, alpha: float) -> bool:
+    """Whether ``theta_l`` is a far-branch state computed in the limit ``eta -> 1``."""
+    return theta_l > HALF_PI and float(cf.far_gap(theta_l, alpha)) < FAR_LIMIT_GAP
+
+
+def _limit_theta(alpha: float, k_hat: float, p: float) -> float:
+    """The tip rotation of the far-limit state at load ``p``: ``pi - alpha - delta`` with
+    ``K - F(m) = ln(4/k') - atanh(sin(alpha/2)) = lambda (1 + p)`` and ``k' = sin(delta/2)``
+    (rounds to ``pi - alpha`` below ``delta ~ 4e-16``)."""
+    D = math.sqrt(k_hat * p) * (1.0 + p)
+    kp = 4.0 * math.exp(-(D + math.atanh(math.sin(0.5 * alpha))))
+    return (math.pi - alpha) - 2.0 * math.asin(min(kp, 1.0))
 
 
 def _make_equilibrium(q, alpha, p, lhat, theta_l, k_hat, branch=None) -> Equilibrium:
     if theta_l == 0.0:
         l_eq = p * math.cos(alpha)
         return Equilibrium(q, alpha, p, lhat, 0.0, l_eq, -l_eq, 0.0, 0.0, 0.0, "straight")
+    if _is_far_limit(theta_l, alpha):
+        l_eq, u1, u2, kappa0 = cf.far_limit_state(alpha, k_hat, p)
+        F_c = 0.5 * kappa0 * kappa0 / k_hat
+        return Equilibrium(q, alpha, p, lhat, _limit_theta(alpha, k_hat, p), l_eq, u1, u2,
+                           kappa0, F_c, "low")
     l_eq, u1, u2, kappa0 = cf.tip_state(theta_l, alpha, k_hat, p)
     if branch is None:
         branch = "low" if p * math.cos(theta_l + alpha) <= 1.0 / 3.0 else "high"
@@ -337,6 +390,12 @@ def equilibria(q: float, alpha: float, p: float, lhat: float = 0.5, *,
     Roots with ``l_eq <= -lhat`` are not equilibria of this rod (it would have left the
     sleeve) and are not listed.
 
+    A root with ``pi - theta_l - alpha < 1e-9`` (:data:`FAR_LIMIT_GAP`; the far branch at
+    large loads, up to ``p = lhat``, or with stiff springs), including one past the last
+    float below ``pi - alpha`` (the residual still positive there), is listed as the limit
+    state ``eta -> 1`` (:func:`dynamics._closed_form.far_limit_state`, exact to rounding
+    there), not at its quantized float ``theta_l``.
+
     Parameters
     ----------
     q : float
@@ -346,7 +405,8 @@ def equilibria(q: float, alpha: float, p: float, lhat: float = 0.5, *,
     p : float
         Load ``P / (k lbar)``, >= 0.
     lhat : float
-        Inside length ``lhat / lbar`` >= 0 (frequencies only).
+        Inside length ``lhat / lbar`` >= 0: roots with ``l_eq <= -lhat`` (ejected) are not
+        listed; it also sets the frequencies.
     stability : bool
         Compute the three lowest ``omega^2 / Omega^2`` and the stability of each equilibrium.
     """
@@ -357,9 +417,14 @@ def equilibria(q: float, alpha: float, p: float, lhat: float = 0.5, *,
         found.append(_make_equilibrium(q, alpha, p, lhat, 0.0, k_hat))
     if p > 0.0:
         out = np.empty(64)
-        n = cf.equilibrium_angles(alpha, k_hat, p, _theta_grid(alpha), out)
-        for th in out[:n]:
-            eq = _make_equilibrium(q, alpha, p, lhat, float(th), k_hat)
+        grid = _theta_grid(alpha)
+        n = cf.equilibrium_angles(alpha, k_hat, p, grid, out)
+        thetas = [float(th) for th in out[:n]]
+        if cf.load_residual(grid[-1], alpha, k_hat, p) > 0.0:
+            # the residual -> -inf as theta_l + alpha -> pi: a root past the last float
+            thetas.append(_limit_theta(alpha, k_hat, p))
+        for th in thetas:
+            eq = _make_equilibrium(q, alpha, p, lhat, th, k_hat)
             if eq.l_eq > -lhat:  # otherwise the rod would have left the sleeve
                 found.append(eq)
     if stability:
@@ -447,8 +512,10 @@ def _fold_theta(alpha: float, k_hat: float, theta_argmax: float) -> float:
         return theta_argmax
     # the fold function is unimodal on (0, pi/2 - alpha): a single crossing below the argmax
     a = 1e-300
+    # xtol = 0: Brent's own 2 eps |theta| (relative); an absolute 1e-15 left the fold of
+    # tiny tilts (theta_fold ~ alpha) 10 % off, and its state off the equilibrium
     return cf.brent_root(1, a, theta_argmax, cf.fold_function(a, alpha) - target, f_top,
-                         alpha, k_hat, 0.0, target, 1e-15)
+                         alpha, k_hat, 0.0, target, 0.0)
 
 
 def _arclength_resample(t: np.ndarray, *curves: np.ndarray, n: int) -> np.ndarray:
@@ -504,84 +571,170 @@ def _lower_extrema(theta_lo, theta_hi, alpha, k_hat, n_scan=800):
     return out
 
 
-def _lower_path(alpha, k_hat, lhat, n, theta_start, p_start_event=None):
-    """Follow the low branch from ``theta_start`` to ejection, jumping at load maxima."""
-    # ejection: l_eq = -lhat, beyond cos(theta + alpha) = 0 where l_eq changes sign
+def _allocate(n, lengths):
+    """``n`` points over pieces of the given lengths: two at least on each, the rest in
+    proportion to the length (largest remainders), summing to exactly ``n``."""
+    k = len(lengths)
+    if n < 2 * k:
+        raise ValueError(f"n_points = {n} is too few for this path ({k} pieces joined by "
+                         f"snaps); allowed: at least {2 * k}")
+    total = float(sum(lengths))
+    share = [(n - 2 * k) * (L / total if total > 0.0 else 1.0 / k) for L in lengths]
+    counts = [2 + math.floor(x) for x in share]
+    order = sorted(range(k), key=lambda i: share[i] - math.floor(share[i]), reverse=True)
+    for i in order[: n - sum(counts)]:
+        counts[i] += 1
+    return counts
+
+
+def _ejection_theta(alpha, k_hat, lhat, a, b):
+    """The last float ``theta_l`` in ``[a, b]`` of the lower branch still in the sleeve
+    (``l_eq >= -lhat``), next to the ejection root ``l_eq = -lhat``."""
+    f = lambda t: float(cf._eval(2, t, alpha, k_hat, 0.0, lhat))
+    th = float(cf.brent_root(2, a, b, f(a), f(b), alpha, k_hat, 0.0, lhat, 0.0))
+    for _ in range(64):  # Brent's bracket is a few ulps wide: step to the sign change
+        if f(th) >= 0.0:
+            break
+        th = math.nextafter(th, a)
+    for _ in range(64):
+        up = math.nextafter(th, b)
+        if up > b or f(up) < 0.0:
+            break
+        th = up
+    return th
+
+
+def _theta_piece(a, b, alpha, k_hat):
+    """Dense lower-branch samples on ``[a, b]``, clustered geometrically at ``b`` too
+    (near ``theta_l + alpha = pi`` the load grows like ``exp`` of ``1/(pi - phi)``'s log)."""
+    dense = np.linspace(a, b, 513)
+    dense = np.unique(np.concatenate((dense, b - (b - a) * np.geomspace(1e-17, 1.0, 257))))
+    dense = dense[(dense >= a) & (dense <= b)]
+    arrs = [np.empty_like(dense) for _ in range(5)]
+    cf.lower_samples(dense, alpha, k_hat, *arrs)
+    return dense, arrs
+
+
+def _limit_samples(p, alpha, k_hat):
+    cols = [np.empty_like(p) for _ in range(5)]
+    for i, pi in enumerate(p):
+        cols[0][i] = _limit_theta(alpha, k_hat, float(pi))
+        for c, v in zip(cols[1:], cf.far_limit_state(alpha, k_hat, float(pi))):
+            c[i] = v
+    th, l, u1, u2, kap = cols
+    return th, p.copy(), u1, u2, l, kap
+
+
+def _lower_path(alpha, k_hat, lhat, n, theta_start, shared_start=False):
+    """Follow the low branch from ``theta_start`` to ejection, jumping at load maxima.
+
+    Returns exactly ``n`` points (``ValueError`` if fewer than two per piece). With
+    ``shared_start``, the first point (at ``theta_start``) is left out when the path
+    continues smoothly from it (the caller has that point already); a snap at the start
+    then has index ``-1``.
+
+    Past ``pi - theta_l - alpha = 1e-9`` (the far branch at large loads: big ``lhat`` or
+    stiff springs) the path goes on in the limit ``eta -> 1``
+    (:func:`dynamics._closed_form.far_limit_state`) to the ejection at ``p = lhat``.
+    """
     th_c0 = HALF_PI - alpha
-    top = math.pi - alpha
-    hi = top - 1e-12
+    hi = (math.pi - alpha) - FAR_LIMIT_GAP  # from here on: the limit eta -> 1
     f_hi = cf._eval(2, hi, alpha, k_hat, 0.0, lhat)
+    beyond = False  # ejection in the limit part
     if lhat == 0.0:
         theta_eject = th_c0
-    elif f_hi >= 0.0:  # l_eq -> -inf only logarithmically as theta_l + alpha -> pi
-        theta_eject = hi
+    elif f_hi >= 0.0:
+        theta_eject, beyond = hi, True
     else:
-        theta_eject = cf.brent_root(2, th_c0, hi, lhat, f_hi, alpha, k_hat, 0.0, lhat, 1e-14)
-    reaches_ejection = lhat == 0.0 or f_hi < 0.0
-    events = []
-    segments = []  # (theta_a, theta_b) followed pieces
+        theta_eject = _ejection_theta(alpha, k_hat, lhat, th_c0, hi)
+    p_end = float(cf.branch_loads(theta_eject, alpha, k_hat)[0])
+    p_eject = lhat if beyond else p_end  # the load at which the rod leaves the sleeve
+    snaps = []  # (p, theta_before, theta_after or None: ejected, index of the piece before)
+    pieces = []  # ("theta", theta_a, theta_b) or ("limit", p_a, p_b, joined to the one before)
     cursor = theta_start
     extrema = _lower_extrema(theta_start, theta_eject, alpha, k_hat)
     if extrema and extrema[0][0] == "min":  # the load falls from the start: a maximum there
         extrema.insert(0, ("max", theta_start, float(cf.branch_loads(theta_start, alpha, k_hat)[0])))
-    ejected_by_snap = False
-    p_eject = float(cf.branch_loads(theta_eject, alpha, k_hat)[0])
+    in_limit = False
     k = 0
     while k < len(extrema):
         kind, th_x, p_x = extrema[k]
         if kind != "max" or th_x < cursor:
             k += 1
             continue
-        segments.append((cursor, th_x))
-        # the next equilibrium on the branch at the same load, past the next minimum
+        if th_x > cursor:
+            pieces.append(("theta", cursor, th_x))
         mins = [e for e in extrema[k + 1:] if e[0] == "min"]
         th_min = mins[0][1] if mins else th_x
-        if p_x >= p_eject:
-            events.append(("snap", p_x, th_x, None))
-            ejected_by_snap = True
+        before = len(pieces) - 1
+        if p_x >= p_eject:  # no equilibrium in the sleeve at that load: ejected at the snap
+            snaps.append((p_x, th_x, None, before))
+            break
+        if p_x >= p_end:  # lands in the limit part (only when beyond)
+            snaps.append((p_x, th_x, _limit_theta(alpha, k_hat, p_x), before))
+            in_limit = True
             break
         th_after = cf.brent_root(3, th_min, theta_eject,
                                  cf._eval(3, th_min, alpha, k_hat, 0.0, p_x),
-                                 p_eject - p_x, alpha, k_hat, 0.0, p_x, 1e-14)
-        events.append(("snap", p_x, th_x, float(th_after)))
+                                 p_end - p_x, alpha, k_hat, 0.0, p_x, 1e-14)
+        snaps.append((p_x, th_x, float(th_after), before))
         cursor = float(th_after)
         k += 1
         while k < len(extrema) and extrema[k][1] <= cursor:
             k += 1
+    ejected_by_snap = bool(snaps) and snaps[-1][2] is None
     if not ejected_by_snap:
-        segments.append((cursor, theta_eject))
-    # distribute the points over the pieces by arc length
-    pieces = []
-    for a, b in segments:
-        dense = np.linspace(a, b, 513)
-        arrs = [np.empty_like(dense) for _ in range(5)]
-        cf.lower_samples(dense, alpha, k_hat, *arrs)
-        pieces.append((dense, arrs))
-    lengths = []
-    for dense, (p, u1, u2, l, kap) in pieces:
-        lengths.append(np.sum(np.hypot(np.diff(p), np.hypot(np.diff(u2), np.diff(dense) / math.pi))))
-    total = sum(lengths) or 1.0
-    counts = [max(2, int(round(n * L / total))) for L in lengths]
-    counts[-1] = max(2, n - sum(counts[:-1]))
-    th_all, cols = [], [[] for _ in range(5)]
-    for (dense, (p, u1, u2, l, kap)), m in zip(pieces, counts):
-        th = _arclength_resample(dense, p, u2, dense, n=m)
-        arrs = [np.empty_like(th) for _ in range(5)]
-        cf.lower_samples(th, alpha, k_hat, *arrs)
-        th_all.append(th)
-        for c, a in zip(cols, arrs):
-            c.append(a)
-    th = np.concatenate(th_all)
-    p, u1, u2, l, kap = (np.concatenate(c) for c in cols)
-    # event indices
-    out_events = []
-    if p_start_event is not None:
-        out_events.append(PathEvent(p_start_event, float(p[0]), 0.0, 0))
+        if in_limit:
+            pieces.append(("limit", snaps[-1][0], lhat, False))
+        else:
+            pieces.append(("theta", cursor, theta_eject))
+            if beyond and lhat > p_end:
+                pieces.append(("limit", p_end, lhat, True))
+    dense_pieces, lengths = [], []
+    for kind, a, b, *_ in pieces:
+        if kind == "theta":
+            dense, (p, u1, u2, l, kap) = _theta_piece(a, b, alpha, k_hat)
+            lengths.append(float(np.sum(np.hypot(np.diff(p),
+                                                 np.hypot(np.diff(u2), np.diff(dense) / math.pi)))))
+        else:
+            dense = np.linspace(a, b, 513)
+            _, p, u1, u2, l, kap = _limit_samples(dense, alpha, k_hat)
+            lengths.append(float(np.sum(np.hypot(np.diff(p), np.diff(u2)))))
+        dense_pieces.append((kind, dense, p, u2))
+    smooth_start = bool(pieces) and pieces[0][1] == theta_start and pieces[0][0] == "theta"
+    drop_first = shared_start and smooth_start
+    counts = _allocate(n + (1 if drop_first else 0), lengths)
+    cols = [[] for _ in range(6)]
+    starts = []
     offset = 0
-    for (kind, p_x, th_x, th_after), m in zip(events, counts):
+    for j, ((kind, dense, p, u2), m) in enumerate(zip(dense_pieces, counts)):
+        # a limit piece right after a theta piece continues it (the states join to
+        # rounding): it shares the joint point, so it gets one point more and drops it
+        joined = kind == "limit" and pieces[j][3]
+        t = _arclength_resample(dense, p, u2, dense if kind == "theta" else p, n=m + joined)
+        t[0], t[-1] = dense[0], dense[-1]
+        t = t[1:] if joined else t
+        if kind == "theta":
+            arrs = [np.empty_like(t) for _ in range(5)]
+            cf.lower_samples(t, alpha, k_hat, *arrs)
+            out = (t, *arrs)
+        else:
+            out = _limit_samples(t, alpha, k_hat)
+        for c, a in zip(cols, out):
+            c.append(a)
+        starts.append(offset)
         offset += m
-        out_events.append(PathEvent(kind, p_x, th_x, offset - 1, th_after))
-    if not ejected_by_snap and reaches_ejection:
+    th, p, u1, u2, l, kap = (np.concatenate(c) for c in cols)
+    shift = 0
+    if drop_first:
+        th, p, u1, u2, l, kap = th[1:], p[1:], u1[1:], u2[1:], l[1:], kap[1:]
+        shift = 1
+    # events: a snap at the last point of the piece before it (index -1: at the start)
+    out_events = []
+    for p_x, th_x, th_after, before in snaps:
+        idx = starts[before] + counts[before] - 1 - shift if before >= 0 else -1
+        out_events.append(PathEvent("snap", p_x, th_x, idx, th_after))
+    if not ejected_by_snap:
         out_events.append(PathEvent("ejection", float(p[-1]), float(th[-1]), len(p) - 1))
     return th, p, u1, u2, l, kap, out_events
 
@@ -600,23 +753,32 @@ def loading_path(q: float, alpha: float, n_points: int = 1000, lhat: float = 0.5
       otherwise straight until the bifurcation at ``p (1 - p)^2 = 4 / (27 q)``, then the bent
       branch (with a snap when the bifurcation is subcritical, ``1 <= q < 27/16``).
 
-    The points are spread evenly in arc length of ``(p, u2, theta_l)``, and the events (fold,
-    snap, bifurcation, full insertion, ejection) are located exactly. The ``lhat`` sets the
-    ejection point and the frequencies.
+    Exactly ``n_points`` points, spread evenly in arc length of ``(p, u2, theta_l)`` over
+    each piece (at least two on each: a snap ends one piece and starts the next, at the same
+    load); the events (fold, snap, bifurcation, full insertion, ejection) are points of the
+    path, located exactly. The ``lhat`` sets the ejection point and the frequencies.
+
+    Ejection needs ``theta_l + alpha`` close to ``pi`` when ``lhat`` is large or the
+    spring stiff (``pi - theta_l - alpha ~ exp(-sqrt(k_hat lhat) (1 + lhat))``): past the
+    last float below ``pi - alpha`` the path goes on in the limit ``eta -> 1``, exact to
+    rounding there, with ``theta_l = pi - alpha``, ``l_eq = -p``, to ejection at ``p = lhat``.
+    Near that float the tip rotation is quantized (one ulp, 4e-16 rad, is a relative step of
+    up to ~1e-4 in the load), so the ejection load of such paths is located to that
+    step; elsewhere to rounding.
 
     Parameters
     ----------
     q, alpha : float
         Stiffness ratio (> 0) and tilt [rad] (in [0, pi/2)).
     n_points : int
-        Number of points, >= 3.
+        Number of points, >= 4 (:data:`MIN_PATH_POINTS`).
     lhat : float
         Inside length ``lhat / lbar`` >= 0.
     stability : bool
         Add ``omega2_1`` (the lowest ``omega^2/Omega^2``) and ``stable`` at every point.
     """
     q, alpha, lhat = _check_q(q), _check_alpha(alpha), _check_lhat(lhat)
-    n = check_int("n_points", n_points, 3, 10_000_000)
+    n = check_int("n_points", n_points, MIN_PATH_POINTS, 10_000_000)
     k_hat = spring_stiffness_from_q(q)
     if alpha == 0.0:
         path = _perfect_path(q, k_hat, lhat, n)
@@ -635,6 +797,7 @@ def loading_path(q: float, alpha: float, n_points: int = 1000, lhat: float = 0.5
             events = tuple(events)
         path = (restab, th, p, u1, u2, l, kap, events)
     restab, th, p, u1, u2, l, kap, events = path
+    status, message = 0, STATUS_MESSAGES[0]
     # p is nondecreasing by construction; remove rounding-level decreases at the joints
     p = np.maximum.accumulate(p)
     omega2_1 = stable = None
@@ -645,12 +808,28 @@ def loading_path(q: float, alpha: float, n_points: int = 1000, lhat: float = 0.5
         # omega^2 = k / (gamma (lbar + lhat)); the vibration problem itself is degenerate there
         axial = k_hat / (1.0 + lhat) / (4.0 * math.pi**2)
         # (the ejection point, l_eq = -lhat, is clamped against rounding below it)
-        omega2_1 = np.array([axial if 1.0 - li < 1e-9 else
-                             lowest_omega2(q, alpha, pi, max(li, -lhat), ki, lhat)
-                             for pi, li, ki in zip(p, l, kap)])
+        def lowest(pi, li, ki, ti):
+            if 1.0 - li < 1e-9:
+                return axial
+            try:
+                return lowest_omega2(q, alpha, pi, max(li, -lhat), ki, lhat)
+            except ValueError:
+                # the far-limit hairpin (D = lambda (1 + p) in the hundreds at large lhat):
+                # the vibration method's shape integration from the tip cannot reach it
+                if not _is_far_limit(ti, alpha):
+                    raise
+                return math.nan
+
+        omega2_1 = np.array([lowest(pi, li, ki, ti) for pi, li, ki, ti in zip(p, l, kap, th)])
         stable = omega2_1 > 0.0
+        bad = ~np.isfinite(omega2_1)
+        if bad.any():
+            status = 3
+            message = (f"{STATUS_MESSAGES[3]} ({int(bad.sum())} of {len(p)} points, p from "
+                       f"{p[bad].min():.6g} to {p[bad].max():.6g}; omega2_1 is nan there and "
+                       "stable False)")
     return LoadingPath(q, alpha, lhat, bool(restab), p, th, u1, u2, l, kap, tuple(events),
-                       True, 0, STATUS_MESSAGES[0], omega2_1, stable)
+                       status == 0, status, message, omega2_1, stable)
 
 
 def _perfect_path(q, k_hat, lhat, n):
@@ -663,7 +842,10 @@ def _perfect_path(q, k_hat, lhat, n):
     t_low, _ = cf.cubic_t_roots(4.0 / (27.0 * q))
     p_cr = float(t_low)
     n_straight = max(2, n // 10)
-    th_b, p_b, u1_b, u2_b, l_b, kap_b, ev = _lower_path(0.0, k_hat, lhat, n - n_straight, 1e-9)
+    # the bent branch from theta_l = 1e-9: its first point is the bifurcation (to 1e-18 in
+    # the load), which the straight part ends with, so it is not repeated
+    th_b, p_b, u1_b, u2_b, l_b, kap_b, ev = _lower_path(0.0, k_hat, lhat, n - n_straight, 1e-9,
+                                                        shared_start=True)
     p_s = np.linspace(0.0, p_cr, n_straight)
     z = np.zeros(n_straight)
     events = [PathEvent("bifurcation", p_cr, 0.0, n_straight - 1)]

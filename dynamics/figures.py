@@ -362,8 +362,12 @@ def paper_figures(out_dir: str, lhat: float = 0.5) -> list[str]:
     lhat = check_real("lhat", lhat, 0.0, 100.0)
     out = check_output_dir("out", out_dir)
     with OutputSet() as outs:
-        outs.folder(out)
-        tmp = outs.scratch(tempfile.mkdtemp(prefix=".figures.", dir=out))
+        try:
+            outs.folder(out)
+            tmp = outs.scratch(tempfile.mkdtemp(prefix=".figures.", dir=out))
+        except OSError as exc:  # e.g. /proc/figs: the checks pass, the file system refuses
+            raise ValueError(f"out = {str(out_dir)!r}: cannot create files there "
+                             f"({exc.strerror or exc}); allowed: a writable folder") from None
         names = [
             _fig2(str(tmp), lhat),
             _fig3(str(tmp), lhat),
