@@ -17,12 +17,22 @@ from dynamics.jsonio import dumps
 
 from .args import CLI_ENV_IDS
 
-__all__ = ["FRAMES_MAX", "FRAMES_MIN", "add_demo_parser", "best_policy", "run_demo"]
+__all__ = ["FRAMES_MAX", "FRAMES_MIN", "add_demo_parser", "best_policy", "run_demo",
+           "tilt_range_deg"]
 
 #: Bounds of ``--frames`` (the GIF's frames; fewer when the episode has fewer steps).
 FRAMES_MIN, FRAMES_MAX = 40, 400
 #: Bounds of ``--seed`` (numpy's seed range).
 SEED_MAX = 2**32 - 1
+#: The stiffness ratios the envs support (``envs.base.Q_RANGE``, spelled here so that
+#: registering the command imports no env; a test checks that they agree).
+Q_RANGE = (0.05, 0.95)
+#: The tilts [deg] with a goal at q = 0.3 (``envs.base.usable_tilts`` and, for Tilt, (alpha_max,
+#: ``usable_working_tilts``]), rounded inward, for the help (a test checks them).
+TILTS_AT_Q03 = {"restabilize": (3.53, 26.78), "track": (0.42, 26.78), "tilt": (26.79, 57.12)}
+#: Scene entries of a shipped policy that hold the tilt: dropped when ``--alpha-deg`` or
+#: ``--q`` is given (the tilts of another q, or a range around another tilt).
+_TILT_KEYS = ("alpha", "alpha_range", "tilt_range")
 
 
 def add_demo_parser(subparsers) -> None:
@@ -38,12 +48,19 @@ def add_demo_parser(subparsers) -> None:
     p.add_argument("--model", default="modal",
                    choices=("quasistatic", "modal", "reference", "auto"),
                    help="fidelity of the rod model")
-    p.add_argument("--alpha-deg", type=float, default=None, help="tilt [deg] in [0, 90] "
+    r, k, t = (TILTS_AT_Q03[x] for x in ("restabilize", "track", "tilt"))
+    p.add_argument("--alpha-deg", type=float, default=None,
+                   help="tilt [deg] (Tilt: the working tilt); allowed: the tilts with a goal, "
+                   "which depend on the task and on --q: at q = 0.3 Restabilize "
+                   f"[{r[0]}, {r[1]}], Track [{k[0]}, {k[1]}], Tilt ({t[0]}, {t[1]}] (above "
+                   "alpha_max(q)); a tilt outside is refused with the range at its q "
                    "(default: the scene of the shipped policy, else the task's)")
-    p.add_argument("--q", type=float, default=None, help="stiffness ratio q in (0, 1) "
-                   "(default: the scene of the shipped policy, else 0.3)")
+    p.add_argument("--q", type=float, default=None,
+                   help=f"stiffness ratio q in [{Q_RANGE[0]}, {Q_RANGE[1]}] (default: the scene "
+                   "of the shipped policy, else 0.3; given, the shipped scene's tilt is "
+                   "replaced by the task's default tilt at q unless --alpha-deg)")
     p.add_argument("--seed", type=int, default=0,
-                   help=f"seed of the episode's reset, in [0, {SEED_MAX}]")
+                   help=f"seed of the episode's reset, in [0, {SEED_MAX}] (default: %(default)s)")
     p.add_argument("--out", default="demo_out", metavar="DIR",
                    help="output folder (created if missing)")
     p.add_argument("--frames", type=int, default=80,
@@ -117,20 +134,29 @@ def run_demo(args: argparse.Namespace) -> int:
     from dynamics.cli_io import OutputSet, check_output_dir
     from dynamics.validation import check_int, check_real
 
-    frames_max = check_int("frames", args.frames, FRAMES_MIN, FRAMES_MAX)
-    seed = check_int("seed", args.seed, 0, SEED_MAX)
-    out = check_output_dir("out", args.out)
+    frames_max = check_int("--frames", args.frames, FRAMES_MIN, FRAMES_MAX)
+    seed = check_int("--seed", args.seed, 0, SEED_MAX)
+    out = check_output_dir("--out", args.out)
     # the scene the shipped policy was trained for (e.g. Track's fast references, Tilt's
     # tilt-only control), so that the demo shows the trained agent; the flags override it
     kwargs = _shipped_scene(args.env)
     kwargs["model"] = args.model
     if args.q is not None:
-        kwargs["q"] = check_real("q", args.q, 0.0, 1.0, low_open=True, high_open=True)
+        kwargs["q"] = check_real("--q", args.q, *Q_RANGE)
     if args.alpha_deg is not None:
-        kwargs["alpha"] = math.radians(check_real("alpha_deg", args.alpha_deg, 0.0, 90.0,
+        kwargs["alpha"] = math.radians(check_real("--alpha-deg", args.alpha_deg, 0.0, 90.0,
                                                   unit="deg"))
+    if args.q is not None or args.alpha_deg is not None:
+        for key in _TILT_KEYS:  # the shipped tilts belong to its own q and tilt
+            if key != "alpha" or args.alpha_deg is None:
+                kwargs.pop(key, None)
     t_wall = time.perf_counter()
-    env = gymnasium.make(args.env, render_mode="rgb_array", **kwargs)
+    try:
+        env = gymnasium.make(args.env, render_mode="rgb_array", **kwargs)
+    except ValueError:
+        if args.alpha_deg is not None:
+            _check_tilt(args.env, args.alpha_deg, kwargs)  # the env's refusal, in degrees
+        raise
     policy, policy_name = best_policy(env, args.env)
     # the episode is deterministic (seeded reset, deterministic policies): a first pass finds
     # its length, a second draws frames evenly over it
@@ -154,8 +180,12 @@ def run_demo(args: argparse.Namespace) -> int:
     summary = dict(env=args.env, model=cfg.model_kind, n_modes=cfg.model_modes, q=cfg.q,
                    alpha_deg=math.degrees(info0["alpha"]), policy=policy_name,
                    outcome=info["outcome"], steps=i, time_T0=info["t"], ret=total,
-                   restabilize_time_T0=info["restabilize_time"],
-                   max_deflection=info["max_deflection"], tracking_error=info["tracking_error"],
+                   # null where not applicable: no time on Track or when not restabilized,
+                   # no tracking error off Track
+                   restabilize_time_T0=(info["restabilize_time"] if cfg.task != "track"
+                                        and info["restabilize_time"] >= 0 else None),
+                   max_deflection=info["max_deflection"],
+                   tracking_error=info["tracking_error"] if cfg.task == "track" else None,
                    gif=str(gif), plot=str(png), gif_frames=len(ims),
                    gif_seconds=len(ims) * frame_ms / 1000.0,
                    gif_steps=[int(k) for k, _ in picked],
@@ -177,6 +207,50 @@ def run_demo(args: argparse.Namespace) -> int:
               f"{summary['gif_seconds']:.1f} s) and {png} ({summary['wall_s']:.1f} s)")
     env.close()
     return 0
+
+
+def tilt_range_deg(env_id: str, q: float = 0.3, straight_tol: float = 0.01) -> tuple:
+    """``(lo, hi, low_open)``: the tilts [deg] with a goal for ``env_id`` at ``q`` (the
+    env's own: Restabilize and Track ``envs.base.usable_tilts``; Tilt's working tilts above
+    ``alpha_max(q)`` up to ``envs.base.usable_working_tilts``), rounded inward to 0.01 deg;
+    None where there is none."""
+    import math
+
+    from dynamics.equilibrium import alpha_max
+    from envs.base import usable_tilts, usable_working_tilts
+
+    task = env_id.split("/")[-1].split("-v")[0].lower()
+    if task == "tilt":
+        hi = usable_working_tilts(q, straight_tol)
+        if hi is None:
+            return None
+        lo, low_open = alpha_max(q).alpha_max, True
+    else:
+        usable = usable_tilts(task, q, straight_tol)
+        if usable is None:
+            return None
+        (lo, hi), low_open = usable, False
+    return (math.ceil(math.degrees(lo) * 100) / 100, math.floor(math.degrees(hi) * 100) / 100,
+            low_open)
+
+
+def _check_tilt(env_id: str, alpha_deg: float, kwargs: dict) -> None:
+    """The env refused the scene: if ``--alpha-deg`` is outside the tilts with a goal, a
+    ``ValueError`` naming the option and the range in degrees (else it returns, and the
+    env's own error stands)."""
+    q = float(kwargs.get("q", 0.3))
+    tol = float(kwargs.get("straight_tol", 0.01))
+    rng = tilt_range_deg(env_id, q, tol)
+    if rng is None:
+        return
+    lo, hi, low_open = rng
+    inside = (alpha_deg > lo if low_open else alpha_deg >= lo) and alpha_deg <= hi
+    if not inside:
+        what = ("the working tilts above alpha_max(q) with a goal" if low_open
+                else "the tilts with a goal")
+        raise ValueError(f"--alpha-deg = {alpha_deg:g} is out of range; allowed: in "
+                         f"{'(' if low_open else '['}{lo:g}, {hi:g}] deg ({env_id} at q = "
+                         f"{q:g}: {what})") from None
 
 
 def _shipped_scene(env_id: str) -> dict:

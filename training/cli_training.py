@@ -33,13 +33,20 @@ BOUNDS = {
 }
 
 
+def _option(dest: str) -> str:
+    """The option of an argparse dest, as the user types it (``eval_freq`` -> ``--eval-freq``)."""
+    return "--" + dest.replace("_", "-")
+
+
 def _check_ints(args, names):
+    """Check the integer options ``names`` (dests) against :data:`BOUNDS`; a ``ValueError``
+    names the option as typed (``--seed = -1 is out of range; allowed: ...``)."""
     from dynamics.validation import check_int
 
     for name in names:
         value = getattr(args, name, None)
         if value is not None:
-            check_int(name, value, *BOUNDS[name])
+            check_int(_option(name), value, *BOUNDS[name])
 
 
 def _check_run_dir(name, path):
@@ -80,13 +87,15 @@ def add_training_parsers(subparsers) -> None:
     )
     add_run_arguments(p, n_envs_max=BOUNDS["n_envs"][1])
     p.add_argument("--seed", type=int, default=0,
-                   help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}]")
+                   help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}] "
+                   "(default: %(default)s)")
     p.add_argument("--out", default="runs", metavar="DIR",
                    help="folder of the run folders (created if missing)")
     p.add_argument(
         "--run-name",
         default=None,
-        help="run folder template (fields: {env}, {algo}, {seed}, {timesteps}, {n_envs}, {time})",
+        help="run folder template (fields: {env}, {algo}, {seed}, {timesteps}, {n_envs}, "
+        "{time}; default: {env}__{algo}__s{seed}__{time}; an existing folder gets -1, -2, ...)",
     )
     p.add_argument("--eval-episodes", type=int, default=None,
                    help="episodes of each validation (default: the config's)")
@@ -175,9 +184,13 @@ def run_train(args: argparse.Namespace) -> int:
 
     _check_ints(args, ("timesteps", "seed", "n_envs", "eval_freq", "eval_episodes",
                        "checkpoint_freq"))
-    check_output_dir("out", args.out)
+    check_output_dir("--out", args.out)
     if args.config is not None and not os.path.isfile(args.config):
-        raise ValueError(f"config = {args.config!r} is not a file; allowed: a YAML file")
+        raise ValueError(f"--config = {args.config!r} is not a file; allowed: a YAML file")
+    from .factory import run_name
+
+    run_name(args.run_name or DEFAULT_RUN_NAME, env_id=args.env, algo=args.algo, seed=args.seed,
+             timesteps=args.timesteps or 0, n_envs=args.n_envs or 0, what="--run-name")
     from .train import train
 
     targs = TrainArgs(
@@ -252,7 +265,7 @@ def run_compare(args: argparse.Namespace) -> int:
     _check_ints(args, ("seed", "dpi"))
     for d in args.run_dirs:
         _check_run_dir("run_dirs", d)
-    out = check_output_file("out", args.out, (".png",))
+    out = check_output_file("--out", args.out, (".png",))
     from .compare import compare
     from .evaluate import EVAL_SEED
 

@@ -52,9 +52,12 @@ def run_name(
     timesteps: int,
     n_envs: int,
     now: datetime.datetime | None = None,
+    what: str = "run_name template",
+    allowed: tuple | None = None,
 ) -> str:
     """The run folder's name from ``template`` (fields: ``env``, ``algo``, ``seed``,
-    ``timesteps``, ``n_envs``, ``time``); an unknown field is a ``ValueError``."""
+    ``timesteps``, ``n_envs``, ``time``; ``allowed``: only these); an unknown field is a
+    ``ValueError`` that names the template as ``what`` (e.g. the option ``--name``)."""
     now = datetime.datetime.now() if now is None else now
     fields = {
         "env": env_slug(env_id),
@@ -64,15 +67,20 @@ def run_name(
         "n_envs": n_envs,
         "time": now.strftime("%Y%m%d-%H%M%S"),
     }
+    if allowed is not None:
+        fields = {k: v for k, v in fields.items() if k in allowed}
     try:
         name = template.format(**fields)
-    except (KeyError, IndexError) as exc:
+    except (KeyError, IndexError, ValueError, AttributeError) as exc:
+        why = (f"the unknown field {exc}" if isinstance(exc, KeyError | IndexError)
+               else f"a malformed field ({exc})")
         raise ValueError(
-            f"run_name template {template!r} has the unknown field {exc}; allowed: {sorted(fields)}"
+            f"{what} {template!r} has {why}; allowed: the fields "
+            f"{', '.join('{' + k + '}' for k in sorted(fields))}"
         ) from None
-    if not name or "/" in name or name in (".", ".."):
+    if not name or "/" in name or "\x00" in name or name in (".", ".."):
         raise ValueError(
-            f"run_name template {template!r} gives the folder name {name!r}; "
+            f"{what} {template!r} gives the folder name {name!r}; "
             "allowed: a non-empty name without '/'"
         )
     return name

@@ -11,7 +11,8 @@ step and with 0.01 lbar of position noise (the envs' own ``action_delay`` and
 that trains with its own ``time_tol`` (the robust ones: 0, fixed substeps) also gets the
 env's default model (modal at the default ``time_tol``) with delay 0 and 1. Restabilize
 rows on the training model also give success and mean time by drawn tilt (0.5 deg bins).
-One JSON object per condition is printed (``--out FILE``: also written as a list).
+One JSON object per condition is printed (``--out FILE``: also written as a list), strict
+JSON: a value that does not apply (Track's success time, a mean over no successes) is null.
 
 ``--sweep DIR --seeds 0-4`` measures every seed's policy of a ``rodsleeve sweep`` folder
 (``DIR/runs/00_s<seed>/policy.npz``, the first grid point; ``--sweep`` given several times
@@ -28,7 +29,6 @@ baseline's value (and the ratio of the interval's upper end).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -38,6 +38,10 @@ import numpy as np
 __all__ = ["measure", "measure_sweep", "main"]
 
 TASKS = ("restabilize", "tilt", "track")
+#: Bounds of ``--episodes`` and ``--reference-episodes`` (0: no reference-model rows).
+EPISODES_MAX = 100_000
+#: The largest episode seed (the training commands' bound).
+SEED_MAX = 2**31 - 1
 #: The row label of the env's default model (modal at its default ``time_tol``), measured
 #: besides the training model when a config trains on another time stepping (``time_tol``).
 DEFAULT_MODEL = "modal (default)"
@@ -70,13 +74,31 @@ def _tilt_bins(env_id, env_kwargs, options, seeds, batch):
     return out
 
 
+def _check_counts(episodes, reference_episodes, seed, names=None):
+    """A ``ValueError`` naming the argument (``names``: the command line's options) when a
+    count or the seed is out of range."""
+    from dynamics.validation import check_int
+
+    def n(field):
+        return (names or {}).get(field, field)
+
+    check_int(n("episodes"), episodes, 1, EPISODES_MAX)
+    check_int(n("reference_episodes"), reference_episodes, 0, EPISODES_MAX)
+    check_int(n("seed"), seed, 0, SEED_MAX)
+
+
 def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed: int = 30000,
             policy_path: str | None = None, progress=print) -> list:
-    """The rows (dicts) described in the module docstring."""
+    """The rows (dicts) described in the module docstring (``episodes`` >= 1;
+    ``reference_episodes`` 0: no reference-model rows); each is passed to ``progress`` as a
+    line of strict JSON (not-applicable values null)."""
+    from dynamics.jsonio import dumps
+
     from .evaluate import env_default_kwargs, rollout, runs_env_default, stats_of
     from .policies import NumpyPolicy, load_shipped_policy
 
     env_id = _env_id(task)
+    _check_counts(episodes, reference_episodes, seed)
     pol = load_shipped_policy(env_id) if policy_path is None else NumpyPolicy(policy_path)
     if pol is None:
         raise ValueError(f"no shipped policy for {env_id}; give --policy FILE")
@@ -105,7 +127,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
                                    "name", "kind")})
         if task == "restabilize" and model == own:
             row["by_tilt_deg"] = _tilt_bins(env_id, {**kw0, "model": model}, opts, seeds, batch)
-        progress(json.dumps(row))
+        progress(dumps(row))
         rows.append(row)
     return rows
 
@@ -140,18 +162,21 @@ def measure_sweep(task: str, sweep_dir, seeds, episodes: int = 100,
     """The sweep mode of the module docstring: ``{"seeds": {seed: rows}, "baseline": {condition:
     row}, "aggregate": {condition: {metric: aggregate + ratio}}}``, a condition being
     ``"<model> d<delay> n<noise>"``. ``sweep_dir``: a folder or a list of folders, pooled."""
+    from dynamics.jsonio import dumps
+
     from .evaluate import baseline_policies, env_default_kwargs, rollout, stats_of
     from .policies import NumpyPolicy
     from .stats import aggregate
 
     env_id = _env_id(task)
+    _check_counts(episodes, reference_episodes, seed)
     sweep_dirs = [sweep_dir] if isinstance(sweep_dir, str) else [str(d) for d in sweep_dir]
     paths = _seed_policies(sweep_dirs, seeds)
     per_seed = {}
     for s, path in paths.items():
         per_seed[s] = measure(task, episodes, reference_episodes, seed, str(path),
                               progress=lambda line: None)
-        progress(json.dumps({"policy_seed": s, **{
+        progress(dumps({"policy_seed": s, **{
             _key(r): {m: r[m] for m in _metrics(task)} for r in per_seed[s]}}))
     first = per_seed[next(iter(per_seed))]
     cfg = NumpyPolicy(str(next(iter(paths.values())))).meta.get("config") or {}
@@ -182,7 +207,7 @@ def measure_sweep(task: str, sweep_dir, seeds, episodes: int = 100,
                 a["iqm_over_baseline"] = a["iqm"] / ref
                 a["iqm_upper_over_baseline"] = a["iqm_ci"][1] / ref
             agg[key][m] = a
-        progress(json.dumps({"condition": key, **agg[key]}))
+        progress(dumps({"condition": key, **agg[key]}))
     return {"task": task, "sweep": sweep_dirs[0] if len(sweep_dirs) == 1 else sweep_dirs,
             "episode_seed": seed,
             "seeds": {str(s): rows for s, rows in per_seed.items()},
@@ -193,39 +218,97 @@ def _key(row) -> str:
     return f"{row['model']} d{row['action_delay']} n{row['noise_lbar']:g}"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m training.measure_shipped",
-                                 description=__doc__.split("\n\n")[0])
-    ap.add_argument("--task", choices=TASKS, required=True)
-    ap.add_argument("--episodes", type=int, default=300)
-    ap.add_argument("--reference-episodes", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=30000)
+#: The options by argument name, for the messages of the checks.
+_OPTIONS = {"episodes": "--episodes", "reference_episodes": "--reference-episodes",
+            "seed": "--seed"}
+
+
+def _parser() -> argparse.ArgumentParser:
+    try:  # the `rodsleeve` parsers: defaults in the help, one-line usage errors (exit 2)
+        from dynamics.cli_parser import CommandParser
+    except ImportError:  # pragma: no cover - training/ without the package's entry point
+        CommandParser = argparse.ArgumentParser
+    ap = CommandParser(prog="python -m training.measure_shipped",
+                       description=__doc__.split("\n\n")[0],
+                       formatter_class=_formatter())
+    ap.add_argument("--task", choices=TASKS, required=True, help="the task whose policy is measured")
+    ap.add_argument("--episodes", type=int, default=300,
+                    help=f"episodes of each condition on the training model, in [1, {EPISODES_MAX}]")
+    ap.add_argument("--reference-episodes", type=int, default=100,
+                    help=f"episodes of each reference-model condition, in [0, {EPISODES_MAX}] "
+                    "(0: no reference rows)")
+    ap.add_argument("--seed", type=int, default=30000,
+                    help=f"seed of the first episode, in [0, {SEED_MAX}] (episodes seed, seed + 1, "
+                    "...)")
     ap.add_argument("--policy", default=None, help="an exported .npz (default: the shipped one)")
     ap.add_argument("--out", default=None, help="also write the rows to this JSON file")
     ap.add_argument("--sweep", default=None, action="append",
                     help="a rodsleeve sweep folder: measure each of --seeds and aggregate "
                          "(repeat it to pool several folders' seeds)")
     ap.add_argument("--seeds", default="0-4", help="with --sweep: 0-4, 0,3,7 or both")
+    return ap
+
+
+def _formatter():
+    try:
+        from dynamics.cli_parser import HelpFormatter
+    except ImportError:  # pragma: no cover
+        return argparse.ArgumentDefaultsHelpFormatter
+    return HelpFormatter
+
+
+def main(argv=None) -> int:
+    """The command line (``--help``); a bad argument is one line on stderr, exit status 2,
+    before anything is measured (``RODSLEEVE_DEBUG=1``: the traceback)."""
+    import os
+
+    ap = _parser()
     a = ap.parse_args(argv)
+    try:
+        rc = _main(a)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's final flush
+        return rc
+    except BrokenPipeError:  # `... | head`: end quietly, as the rodsleeve commands do
+        try:
+            from dynamics.cli_parser import quiet_broken_pipe as _quiet_broken_pipe
+        except ImportError:  # pragma: no cover
+            return 141
+        return _quiet_broken_pipe()
+    except ValueError as exc:
+        if os.environ.get("RODSLEEVE_DEBUG"):
+            raise
+        print(f"{ap.prog}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
+              file=sys.stderr)
+        return 2
+
+
+def _main(a) -> int:
+    import pathlib
+
+    from dynamics.cli_io import OutputSet, check_output_file
+    from dynamics.jsonio import dumps
+
+    _check_counts(a.episodes, a.reference_episodes, a.seed, _OPTIONS)
+    out = None if a.out is None else check_output_file("--out", a.out, (".json",))
+    if a.policy is not None and not pathlib.Path(a.policy).is_file():
+        raise ValueError(f"--policy = {a.policy!r} is not a file; allowed: an exported policy "
+                         "(.npz)")
     if a.sweep is not None:
         from .cli_experiments import _seeds
 
-        try:
-            out = measure_sweep(a.task, a.sweep, _seeds(a.seeds), a.episodes,
-                                a.reference_episodes, a.seed,
-                                progress=lambda line: print(line, flush=True))
-        except ValueError as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        if a.out:
-            with open(a.out, "w") as f:
-                json.dump(out, f, indent=1)
-        return 0
-    rows = measure(a.task, a.episodes, a.reference_episodes, a.seed, a.policy,
-                   progress=lambda line: print(line, flush=True))
-    if a.out:
-        with open(a.out, "w") as f:
-            json.dump(rows, f, indent=1)
+        for d in a.sweep:
+            if not pathlib.Path(d).is_dir():
+                raise ValueError(f"--sweep = {d!r} is not a folder; allowed: a rodsleeve sweep "
+                                 "folder")
+        result = measure_sweep(a.task, a.sweep, _seeds(a.seeds), a.episodes,
+                               a.reference_episodes, a.seed,
+                               progress=lambda line: print(line, flush=True))
+    else:
+        result = measure(a.task, a.episodes, a.reference_episodes, a.seed, a.policy,
+                         progress=lambda line: print(line, flush=True))
+    if out is not None:
+        with OutputSet() as outs:
+            outs.temp(out).write_text(dumps(result, indent=1), encoding="utf-8")
     return 0
 
 

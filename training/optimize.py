@@ -206,11 +206,15 @@ class OptimizeResult:
     best_ramp_rate: float
     best_ramp_time: float
     history: tuple
-    """Best mean time after each iteration [T0] (inf: no candidate succeeded yet)."""
+    """Best mean time after each iteration [T0] (inf, null in JSON: no candidate succeeded
+    yet)."""
     evaluations: int
     wall_s: float
     success: bool = True
+    """Whether there is an optimum: the best schedule restabilized on at least one episode
+    on ``check_model`` (``check_success_rate > 0``)."""
     status: int = 0
+    """0: optimized; 1: no schedule restabilized on ``check_model`` (see ``message``)."""
     message: str = "optimized"
 
     def to_dict(self):
@@ -219,41 +223,75 @@ class OptimizeResult:
     def summary_lines(self):
         kind = f"{self.spec['knots']} knots" if self.spec["knots"] else "raw actions"
         scene = "nominal scene" if self.spec["scene"] == "nominal" else "config scenes"
-        return [
-            f"{self.env_id}, {scene} ({len(self.seeds)} episode(s)): CEM over {kind}, "
-            f"horizon {self.spec['horizon']:g} T0, {self.evaluations} schedules in "
-            f"{self.wall_s:.1f} s",
-            f"  best schedule on {self.spec['model']}: success {100 * self.success_rate:.0f}%, "
-            f"time {self.time:.3f} T0",
-            f"  re-checked on {self.check_model}: success {100 * self.check_success_rate:.0f}%, "
-            f"time {self.check_time:.3f} T0  (the optimum)",
-            f"  best constant ramp on {self.spec['model']}: rate {self.best_ramp_rate:.4g}, "
-            f"time {self.best_ramp_time:.3f} T0",
+        lines = [
+            (f"{self.env_id}, {scene} ({len(self.seeds)} episode(s)): CEM over {kind}, "
+             f"horizon {self.spec['horizon']:g} T0, {self.evaluations} schedules in "
+             f"{self.wall_s:.1f} s"),
+            (f"  best schedule on {self.spec['model']}: success {100 * self.success_rate:.0f}%, "
+             f"time {_time_text(self.time)}"),
+            (f"  re-checked on {self.check_model}: success {100 * self.check_success_rate:.0f}%, "
+             f"time {_time_text(self.check_time)}  "
+             + ("(the optimum)" if self.success else "(no optimum)")),
+            f"  best constant ramp on {self.spec['model']}: "
+            + (f"rate {self.best_ramp_rate:.4g}, time {_time_text(self.best_ramp_time)}"
+               if math.isfinite(self.best_ramp_time) else "none restabilized"),
         ]
+        if not self.success:
+            lines.append(f"  FAILED: {self.message}")
+        return lines
 
 
-def _check_spec(spec: OptimizeSpec):
+def _time_text(t: float) -> str:
+    """``2.850 T0``, or ``none`` where no episode restabilized (NaN)."""
+    return f"{t:.3f} T0" if math.isfinite(t) else "none"
+
+
+def _outcome(spec, success_rate: float, check_success_rate: float) -> tuple:
+    """``(success, status, message)`` of a result (see :class:`OptimizeResult`)."""
+    if check_success_rate > 0:
+        return True, 0, "optimized"
+    n = spec.population * spec.iterations
+    if success_rate > 0:
+        return False, 1, (f"the best schedule restabilized on {spec.model} but on none of the "
+                          f"{spec.episodes} episode(s) on {spec.check_model}: no optimum")
+    return False, 1, (f"no schedule succeeded: the best of the {n} schedules tried "
+                      f"restabilized on none of the {spec.episodes} episode(s), on "
+                      f"{spec.model} or on {spec.check_model}: no optimum (try more "
+                      "iterations, a larger population or another horizon)")
+
+
+#: The largest ``seed`` and ``scene_seed`` (the training commands' bound).
+SEED_MAX = 2**31 - 1
+
+
+def _check_spec(spec: OptimizeSpec, names: dict | None = None):
+    """A ``ValueError`` for a bad field; ``names``: the name to give each field in the
+    message (the command line's options), else the field's own."""
     from dynamics.validation import check_int, check_real
 
+    def n(field):
+        return (names or {}).get(field, "env id" if field == "env_id" else field)
+
     if spec.env_id != "RodSleeve/Restabilize-v0":
-        raise ValueError(f"env id {spec.env_id!r} is not allowed; allowed: "
+        raise ValueError(f"{n('env_id')} {spec.env_id!r} is not allowed; allowed: "
                          "'RodSleeve/Restabilize-v0' (an open-loop load schedule)")
     if spec.knots is not None:
-        check_int("knots", spec.knots, 2, 1000)
-    check_real("horizon", spec.horizon, 0.0, 100.0, low_open=True, unit="T0")
-    check_real("tail_action", spec.tail_action, -1.0, 1.0)
-    check_int("population", spec.population, 4, 100_000)
-    check_int("iterations", spec.iterations, 1, 100_000)
-    check_real("elite_fraction", spec.elite_fraction, 0.0, 0.5, low_open=True)
-    check_int("episodes", spec.episodes, 1, 10_000)
-    check_int("seed", spec.seed, 0)
-    check_int("scene_seed", spec.scene_seed, 0)
+        check_int(n("knots"), spec.knots, 2, 1000)
+    check_real(n("horizon"), spec.horizon, 0.0, 100.0, low_open=True, unit="T0")
+    check_real(n("tail_action"), spec.tail_action, -1.0, 1.0)
+    check_int(n("population"), spec.population, 4, 100_000)
+    check_int(n("iterations"), spec.iterations, 1, 100_000)
+    check_real(n("elite_fraction"), spec.elite_fraction, 0.0, 0.5, low_open=True)
+    check_int(n("episodes"), spec.episodes, 1, 10_000)
+    check_int(n("seed"), spec.seed, 0, SEED_MAX)
+    check_int(n("scene_seed"), spec.scene_seed, 0, SEED_MAX)
     if spec.scene not in ("nominal", "config"):
-        raise ValueError(f"scene {spec.scene!r} is not allowed; allowed: 'nominal', 'config'")
+        raise ValueError(f"{n('scene')} {spec.scene!r} is not allowed; allowed: 'nominal', "
+                         "'config'")
     for name in ("model", "check_model"):
         val = getattr(spec, name)
         if val not in ("quasistatic", "modal", "reference", "auto"):
-            raise ValueError(f"{name} {val!r} is not allowed; allowed: 'quasistatic', "
+            raise ValueError(f"{n(name)} {val!r} is not allowed; allowed: 'quasistatic', "
                              "'modal', 'reference', 'auto'")
 
 
@@ -337,6 +375,7 @@ def optimize(spec: OptimizeSpec) -> OptimizeResult:
     def _mean_time(t, ok):
         return float(np.mean(t[ok])) if ok.any() else math.nan
 
+    success, status, message = _outcome(spec, float(ok_m.mean()), float(ok_c.mean()))
     return OptimizeResult(
         env_id=spec.env_id,
         spec=spec.to_dict(),
@@ -355,4 +394,7 @@ def optimize(spec: OptimizeSpec) -> OptimizeResult:
         history=tuple(history),
         evaluations=evals,
         wall_s=time.perf_counter() - t0,
+        success=success,
+        status=status,
+        message=message,
     )

@@ -48,7 +48,17 @@ import yaml
 
 from dynamics.jsonio import dumps
 
-__all__ = ["SweepResult", "SweepSpec", "grid_points", "run_sweep", "run_trial"]
+__all__ = ["SEEDS_MAX", "SEED_MAX", "TRIALS_MAX", "SweepResult", "SweepSpec", "check_grid",
+           "grid_points", "run_sweep", "run_trial"]
+
+#: The largest training or evaluation seed of a sweep.
+SEED_MAX = 2**31 - 1
+#: The most seeds a sweep may train (each is one trial per grid point).
+SEEDS_MAX = 1000
+#: The most trials (grid points x seeds) a sweep may run.
+TRIALS_MAX = 10_000
+#: The fields of a sweep folder's name template (``SweepSpec.name``).
+NAME_FIELDS = ("env", "algo", "time")
 
 TUNE_EXTRA_HINT = 'pip install -e ".[tune]"'
 #: the evaluation metrics of a trial; every delay of ``SweepSpec.eval_delays`` after the first
@@ -78,7 +88,8 @@ class SweepSpec:
     env_id: str = "RodSleeve/Restabilize-v0"
     algo: str = "ppo"
     seeds: tuple = (0, 1, 2, 3, 4)
-    """Training seeds; every grid point is trained once per seed."""
+    """Training seeds, distinct, in [0, :data:`SEED_MAX`], at most :data:`SEEDS_MAX`; every
+    grid point is trained once per seed (at most :data:`TRIALS_MAX` trials in all)."""
     grid: dict = field(default_factory=dict)
     """Hyperparameter grid ``{name: [values]}`` (config keys, e.g. ``learning_rate``)."""
     timesteps: int | None = None
@@ -88,12 +99,14 @@ class SweepSpec:
     eval_episodes: int = 100
     """Episodes of each trial's final evaluation (fresh seeds)."""
     eval_seed: int = 10_000
+    """First evaluation episode's seed, in [0, :data:`SEED_MAX`]."""
     eval_delays: tuple = (0,)
     """Action delays [control steps] of the final evaluation, on the same episodes: the first
     gives the row's ``success_rate``, ``mean_time``, ``tracking_error``; every further ``d``
     adds them as ``<metric>_d<d>`` (aggregated too), e.g. ``(0, 1)`` for a robust config."""
     out: str = "sweeps"
     name: str = "{env}__{algo}__{time}"
+    """Template of the sweep folder's name (fields :data:`NAME_FIELDS`)."""
     backend: str = "ray"
     """``ray`` (Ray Tune) or ``serial`` (in this process, no Ray)."""
     address: str | None = None
@@ -122,6 +135,86 @@ def grid_points(grid: dict) -> list[dict]:
             raise ValueError(f"grid {key!r} = {vals!r} is not allowed; allowed: a non-empty list")
     keys = list(grid)
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+
+
+#: Project config keys (``training.config.SPECIAL_KEYS``) whose value is an integer.
+_INT_KEYS = ("n_timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_seed",
+             "checkpoint_freq")
+#: Algorithm arguments that take a number or a ``lin_<number>`` string (linear decay).
+_LIN_KEYS = ("learning_rate", "clip_range")
+#: Algorithm arguments whose default is None but whose value is a number.
+_OPTIONAL_REALS = ("clip_range_vf", "target_kl")
+#: Algorithm arguments with values of several types (SB3 checks them): not checked here.
+_FREE_KEYS = ("train_freq",)
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_lin(text: str) -> bool:
+    """``lin_<positive number>``: a linear decay to 0 (``training.config``)."""
+    try:
+        return text.startswith("lin_") and math.isfinite(x := float(text[4:])) and x > 0
+    except ValueError:
+        return False
+
+
+def check_grid(grid: dict, algo: str, name: str = "grid") -> dict:
+    """The grid with its keys and values checked against ``algo`` (imports SB3): every key
+    a config key (an SB3 argument of the algorithm or one of ``SPECIAL_KEYS``), every axis a
+    non-empty list of distinct values of the key's type (the type of the SB3 default: an
+    integer where it is an int, a finite number where it is a float, a bool where it is a
+    bool; ``learning_rate`` and ``clip_range`` also ``lin_<number>``). An integral float for
+    an integer key (``1e3``) becomes an int. A ``ValueError`` names ``name`` (the option
+    ``--grid`` on the command line), the key and the value."""
+    import inspect
+
+    from .config import SPECIAL_KEYS, _algo_arguments, algo_class, check_algo
+
+    check_algo(algo)
+    params = inspect.signature(algo_class(algo).__init__).parameters
+    allowed = set(SPECIAL_KEYS) | _algo_arguments(algo)
+    out = {}
+    for key, vals in grid.items():
+        if key not in allowed:
+            raise ValueError(f"{name} {key}=... is not allowed: {key!r} is not a config key of "
+                             f"{algo}; allowed: {sorted(allowed)}")
+        if not isinstance(vals, list | tuple) or not vals:
+            raise ValueError(f"{name} {key}={vals!r} is not allowed; allowed: a non-empty list "
+                             "of values")
+        default = (0 if key in _INT_KEYS else
+                   params[key].default if key in params else inspect.Parameter.empty)
+        if key in _OPTIONAL_REALS:
+            default = 0.0
+        kept = []
+        for v in vals:
+            what = f"{name} {key}={v!r} is not allowed"
+            if v is None or (isinstance(v, str) and not v.strip()):
+                raise ValueError(f"{what} (an empty value); allowed: a value for each entry")
+            if key in _FREE_KEYS:
+                pass
+            elif isinstance(default, bool):
+                if not isinstance(v, bool):
+                    raise ValueError(f"{what}; allowed: true or false")
+            elif isinstance(default, int):
+                if not (_is_real(v) and float(v).is_integer()):
+                    more = "" if key in _INT_KEYS else f" (the {algo} default is {default!r})"
+                    raise ValueError(f"{what}; allowed: an integer{more}")
+                v = int(v)
+            elif isinstance(default, float):
+                lin = key in _LIN_KEYS and isinstance(v, str) and _is_lin(v)
+                if not (_is_real(v) or lin):
+                    more = (" or lin_<positive number> (linear decay to 0)" if key in _LIN_KEYS
+                            else "")
+                    raise ValueError(f"{what}; allowed: a finite number{more} (the {algo} "
+                                     f"default is {default!r})")
+            kept.append(v)
+        if len({repr(v) for v in kept}) != len(kept):
+            raise ValueError(f"{name} {key}={list(vals)!r} is not allowed (a value given "
+                             "twice); allowed: distinct values")
+        out[key] = kept
+    return out
 
 
 def _point_name(point: dict) -> str:
@@ -245,32 +338,63 @@ class SweepResult:
         return lines
 
 
-def _check(spec: SweepSpec):
+def _check(spec: SweepSpec, names: dict | None = None):
+    """Check every argument that needs no import of SB3; ``names``: the name to give each
+    field in a message (the command line's options), else the field's own."""
     from dynamics.validation import check_int
 
     from .config import check_algo, check_env_id
+    from .factory import run_name
+
+    def n(field):
+        return (names or {}).get(field, field)
 
     check_env_id(spec.env_id)
     check_algo(spec.algo)
     if spec.backend not in ("ray", "serial"):
-        raise ValueError(f"backend {spec.backend!r} is not allowed; allowed: 'ray', 'serial'")
-    if not spec.seeds:
-        raise ValueError("seeds is empty; allowed: one or more seeds")
-    for s in spec.seeds:
-        check_int("seed", s, 0, 2**31 - 1)
-    check_int("eval_episodes", spec.eval_episodes, 1, 100_000)
+        raise ValueError(f"{n('backend')} {spec.backend!r} is not allowed; allowed: 'ray', "
+                         "'serial'")
+    seeds = tuple(spec.seeds)
+    if not seeds:
+        raise ValueError(f"{n('seeds')} is empty; allowed: one or more seeds")
+    if len(seeds) > SEEDS_MAX:
+        raise ValueError(f"{n('seeds')} has {len(seeds)} seeds; allowed: at most {SEEDS_MAX}")
+    for s in seeds:
+        check_int(f"{n('seeds')} entry", s, 0, SEED_MAX)
+    twice = sorted({int(s) for s in seeds if seeds.count(s) > 1})
+    if twice:
+        raise ValueError(f"{n('seeds')} = {list(seeds)} repeats the seed(s) "
+                         f"{', '.join(map(str, twice))}; allowed: distinct seeds (a repeated "
+                         "seed trains the same agent again and counts it twice)")
+    check_int(n("eval_episodes"), spec.eval_episodes, 1, 100_000)
+    check_int(n("eval_seed"), spec.eval_seed, 0, SEED_MAX)
     if not spec.eval_delays or len(set(spec.eval_delays)) != len(spec.eval_delays):
-        raise ValueError(f"eval_delays = {spec.eval_delays!r} is not allowed; allowed: one or "
-                         f"more distinct delays in [0, 100] control steps")
+        raise ValueError(f"{n('eval_delays')} = {spec.eval_delays!r} is not allowed; allowed: "
+                         f"one or more distinct delays in [0, 100] control steps")
     for d in spec.eval_delays:
-        check_int("eval_delays entry", d, 0, 100)
-    check_int("reps", spec.reps, 100, 10**6)
+        check_int(f"{n('eval_delays')} entry", d, 0, 100)
+    check_int(n("reps"), spec.reps, 100, 10**6)
     if spec.num_cpus is not None:
-        check_int("num_cpus", spec.num_cpus, 1, 100_000)
+        check_int(n("num_cpus"), spec.num_cpus, 1, 100_000)
     if not (0 < float(spec.cpus_per_trial) <= 1024):
         raise ValueError(
-            f"cpus_per_trial = {spec.cpus_per_trial!r} is not allowed; allowed: (0, 1024]"
+            f"{n('cpus_per_trial')} = {spec.cpus_per_trial!r} is not allowed; allowed: (0, 1024]"
         )
+    if not isinstance(spec.grid, dict):
+        raise ValueError(  # noqa: TRY004 (a ValueError: one line on the command line)f"{n('grid')} = {spec.grid!r} is not allowed; allowed: a mapping of "
+                         "config keys to lists of values")
+    points = 1
+    for key, vals in spec.grid.items():
+        if not isinstance(vals, list | tuple) or not vals:
+            raise ValueError(f"{n('grid')} {key}={vals!r} is not allowed; allowed: a non-empty "
+                             "list of values")
+        points *= len(vals)
+    if points * len(seeds) > TRIALS_MAX:
+        raise ValueError(f"{n('grid')} and {n('seeds')} give {points} grid point(s) x "
+                         f"{len(seeds)} seed(s) = {points * len(seeds)} trials; allowed: at "
+                         f"most {TRIALS_MAX} trials")
+    run_name(spec.name, env_id=spec.env_id, algo=spec.algo, seed=0, timesteps=0, n_envs=0,
+             what=f"{n('name')} template", allowed=NAME_FIELDS)
 
 
 def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -> list[dict]:
@@ -402,16 +526,20 @@ def _plot(rows, path, task):
     plt.close(fig)
 
 
-def run_sweep(spec: SweepSpec) -> SweepResult:
-    """Run the sweep (see the module docstring); raises ``ValueError`` for a bad argument."""
+def run_sweep(spec: SweepSpec, names: dict | None = None) -> SweepResult:
+    """Run the sweep (see the module docstring); raises ``ValueError`` for a bad argument,
+    before any folder is made or any trial runs (``names``: the names its message gives the
+    fields, e.g. the command line's options ``{"eval_seed": "--eval-seed"}``)."""
     from .evaluate import _TASKS
     from .factory import require_training_deps, run_name
 
-    _check(spec)
+    _check(spec, names)
     if spec.config is not None:  # Ray workers run in their own folders: an absolute path
         spec = dataclasses.replace(spec, config=str(pathlib.Path(spec.config).resolve()))
     require_training_deps("rodsleeve sweep")
-    points = grid_points(dict(spec.grid))
+    grid = check_grid(dict(spec.grid), spec.algo, (names or {}).get("grid", "grid"))
+    spec = dataclasses.replace(spec, grid=grid)
+    points = grid_points(grid)
     if spec.backend == "ray":  # fail before writing anything when Ray is missing
         import importlib.util
 
@@ -430,7 +558,9 @@ def run_sweep(spec: SweepSpec) -> SweepResult:
                                      config=spec.config, model=spec.model,
                                      overrides={**spec.train_overrides, **point} or None))
     name = run_name(spec.name, env_id=spec.env_id, algo=spec.algo, seed=spec.seeds[0],
-                    timesteps=spec.timesteps or 0, n_envs=spec.n_envs or 0)
+                    timesteps=spec.timesteps or 0, n_envs=spec.n_envs or 0,
+                    what=f"{(names or {}).get('name', 'name')} template",
+                    allowed=NAME_FIELDS)
     from .train import _unique_dir
 
     sweep_dir = _unique_dir(pathlib.Path(spec.out), name)
