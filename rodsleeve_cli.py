@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import re
 import sys
 
 #: (module, function) pairs that register subcommands; missing modules are skipped so that a

@@ -57,7 +57,8 @@ def add_simulate_parser(subparsers) -> None:
                    help="inside length lhat/lbar, in [0, 100]")
     p.add_argument("--damping", default="0", metavar="C",
                    help="viscous damping c >= 0 per unit length, in sqrt(gamma B)/lbar^2")
-    p.add_argument("--p-final", required=True, metavar="PF", help="final load P/(k lbar) >= 0")
+    p.add_argument("--p-final", required=True, metavar="PF",
+                   help="final load P/(k lbar), in [0, 1e5]")
     p.add_argument("--ramp-time", required=True, metavar="TR",
                    help="ramp duration [T0] >= 0 (0: a step load on the rod at rest)")
     p.add_argument("--t-end", required=True, metavar="T",
@@ -95,7 +96,7 @@ def _parse(args):
     alpha_deg = check_real("alpha_deg", args.alpha_deg, 0.0, 90.0, high_open=True, unit="deg")
     lhat = check_real("lhat", args.lhat, 0.0, 100.0)
     damping = check_real("damping", args.damping, 0.0)
-    p_final = check_real("p_final", args.p_final, 0.0)
+    p_final = check_real("p_final", args.p_final, 0.0, 1e5)
     ramp_time = check_real("ramp_time", args.ramp_time, 0.0, unit="T0")
     t_end = check_real("t_end", args.t_end, 0.0, low_open=True, unit="T0")
     dt = check_real("dt", args.dt, 0.0, low_open=True, unit="T0")

@@ -28,7 +28,7 @@ import scipy.special as sps
 from . import _closed_form as cf
 from .elliptic import ellip_e, ellip_e_array, ellip_f
 from .params import spring_stiffness_from_q
-from .validation import check_int, check_real
+from .validation import check_int, check_number
 
 __all__ = [
     "Equilibrium",
@@ -77,19 +77,19 @@ P_MAX = 1e5
 
 
 def _check_q(q):
-    return check_real("q", q, *Q_RANGE)
+    return check_number("q", q, *Q_RANGE)
 
 
 def _check_alpha(alpha):
-    return check_real("alpha", alpha, 0.0, HALF_PI, high_open=True, unit="rad")
+    return check_number("alpha", alpha, 0.0, HALF_PI, high_open=True, unit="rad")
 
 
 def _check_p(p):
-    return check_real("p", p, 0.0, P_MAX)
+    return check_number("p", p, 0.0, P_MAX)
 
 
 def _check_lhat(lhat):
-    return check_real("lhat", lhat, 0.0)
+    return check_number("lhat", lhat, 0.0)
 
 
 # --------------------------------------------------------------------------- results
@@ -441,7 +441,7 @@ def equilibrium_at_rotation(q: float, alpha: float, theta_l: float, branch: str 
     ``"high"`` with ``cos(theta_l + alpha) <= 0``).
     """
     q, alpha, lhat = _check_q(q), _check_alpha(alpha), _check_lhat(lhat)
-    theta_l = check_real("theta_l", theta_l, 0.0, math.pi - alpha, low_open=True, high_open=True,
+    theta_l = check_number("theta_l", theta_l, 0.0, math.pi - alpha, low_open=True, high_open=True,
                          unit="rad")
     if branch not in ("low", "high"):
         raise ValueError(f"branch = {branch!r} is not allowed; allowed: 'low' or 'high'")

@@ -35,7 +35,7 @@ from . import integrators as _ig
 from . import model as _m
 from .model_outputs import OUTPUT_COLUMNS as _OUTPUT_COLUMNS
 from .model_outputs import output_rows as _output_rows
-from .validation import check_choice, check_int, check_real
+from .validation import check_choice, check_int, check_number
 
 __all__ = ["simulate", "SimulationResult", "SimulationEvent", "STATUS_MESSAGES", "ramp",
            "exit_events", "position_gap",
@@ -237,8 +237,8 @@ class SimulationResult:
 
 def ramp(p_final: float, ramp_time: float):
     """``p(t) = p_final min(t / ramp_time, 1)``; ``ramp_time = 0`` is a step load at ``t = 0+``."""
-    p_final = check_real("p_final", p_final, 0.0)
-    ramp_time = check_real("ramp_time", ramp_time, 0.0, unit="T0")
+    p_final = check_number("p_final", p_final, 0.0)
+    ramp_time = check_number("ramp_time", ramp_time, 0.0, unit="T0")
     if ramp_time == 0.0:
         return lambda t: p_final
     return lambda t: p_final * min(max(t, 0.0) / ramp_time, 1.0)
@@ -248,13 +248,13 @@ def _control(name, value, low, high, high_open):
     """A control as a function of time (a constant is checked here, a callable where used)."""
     if callable(value):
         return value
-    v = check_real(name, value, low, high, high_open=high_open)
+    v = check_number(name, value, low, high, high_open=high_open)
     return lambda t, v=v: v
 
 
 def _check_control_value(name, x, low, high, high_open, t):
     try:
-        return check_real(name, x, low, high, high_open=high_open)
+        return check_number(name, x, low, high, high_open=high_open)
     except ValueError as exc:
         raise ValueError(f"{exc} (at t = {t:g} T0)") from None
 
@@ -354,11 +354,11 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     progress : bool
         Show a tqdm progress bar.
     """
-    q = check_real("q", q, 0.0, low_open=True)
-    lhat = check_real("lhat", lhat, 0.0)
-    damping = check_real("damping", damping, 0.0)
-    t_end = check_real("t_end", t_end, 0.0, low_open=True, unit="T0")
-    dt = check_real("dt", dt, 0.0, low_open=True, unit="T0")
+    q = check_number("q", q, 0.0, low_open=True)
+    lhat = check_number("lhat", lhat, 0.0)
+    damping = check_number("damping", damping, 0.0)
+    t_end = check_number("t_end", t_end, 0.0, low_open=True, unit="T0")
+    dt = check_number("dt", dt, 0.0, low_open=True, unit="T0")
     if t_end / dt > MAX_OUTPUT_STEPS:
         raise ValueError(f"t_end / dt = {t_end:g} / {dt:g} = {t_end / dt:.3g} output steps is "
                          f"out of range; allowed: at most {MAX_OUTPUT_STEPS:,} (a longer "
@@ -379,7 +379,7 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
                              "method 'reference' takes rtol/atol")
         tol = None
     if tol is not None:
-        tol = check_real("tol", tol, 1e-9, 0.1, unit="lbar")
+        tol = check_number("tol", tol, 1e-9, 0.1, unit="lbar")
         if "time_tol" in settings:
             raise ValueError("give the tolerance as tol, not as settings['time_tol']")
         settings["time_tol"] = tol
@@ -396,7 +396,7 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     if np.ndim(breakpoints) == 0:
         raise ValueError(f"breakpoints = {breakpoints!r} is not allowed; allowed: a sequence "
                          f"of times >= 0 T0, e.g. (2.0,)")
-    bps = sorted(check_real(f"breakpoints[{i}]", b, 0.0, unit="T0")
+    bps = sorted(check_number(f"breakpoints[{i}]", b, 0.0, unit="T0")
                  for i, b in enumerate(breakpoints))
     params = _m.make_params(q, lhat, damping)
     if method in ("env", "converged"):
@@ -454,10 +454,10 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     y0 = _initial(model, initial_state, lhat, n_modes)
     ivp_method = check_choice("ivp_method", ivp_method, ("DOP853", "RK45", "Radau", "BDF",
                                                           "LSODA"))
-    rtol = check_real("rtol", rtol, 1e-14, 1e-2)
-    atol = check_real("atol", atol, 1e-16, 1e-2)
+    rtol = check_number("rtol", rtol, 1e-14, 1e-2)
+    atol = check_number("atol", atol, 1e-16, 1e-2)
     if max_step is not None:
-        max_step = check_real("max_step", max_step, 0.0, low_open=True, unit="T0")
+        max_step = check_number("max_step", max_step, 0.0, low_open=True, unit="T0")
     return _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol,
                                ivp_method, max_step, progress)
 

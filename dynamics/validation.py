@@ -12,7 +12,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-__all__ = ["check_real", "check_int", "check_choice"]
+__all__ = ["check_real", "check_number", "check_int", "check_choice"]
 
 #: Values that Python's ``float``/``int`` would read as numbers but that are not: a flag
 #: (``True`` is not 1.0 here) and bytes. Text (``"0.3"``) is parsed here, for the command
@@ -92,6 +92,14 @@ def check_real(
         raise ValueError(f"{name} = {_value(x)}{suffix} is out of range; allowed: "
                          f"{_interval(low, high, low_open, high_open)}{tail}")
     return x
+
+
+def check_number(name: str, value, *args, **kwargs) -> float:
+    """:func:`check_real` for the Python API, where text is not a number (``"0.3"`` is a
+    ``ValueError``; the command line's parsers call :func:`check_real`, which reads it)."""
+    if isinstance(value, (str, bytes, bytearray)):
+        raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
+    return check_real(name, value, *args, **kwargs)
 
 
 def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from dynamics.quasistatic import ALPHA_MIN
-from dynamics.validation import check_choice, check_int, check_real
+from dynamics.validation import check_choice, check_int, check_number
 
 __all__ = ["Argument", "COMMON", "MODELS", "TILT_MIN", "TILT_MAX", "check_bool",
            "check_number", "check_pair"]
@@ -32,11 +32,6 @@ TILT_MIN = ALPHA_MIN
 TILT_MAX = 0.5 * math.pi - 1e-6
 
 
-def check_number(name, value, *args, **kwargs):
-    """:func:`check_real` that refuses strings (``"0.5"`` is not a number here)."""
-    if isinstance(value, (str, bytes, bytearray)):
-        raise ValueError(f"{name} = {value!r} is a string; allowed: a number")
-    return check_real(name, value, *args, **kwargs)
 
 
 def check_pair(name, value, low, high, unit="", note=""):

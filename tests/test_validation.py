@@ -33,3 +33,24 @@ def test_a_value_just_outside_is_not_rounded_into_the_range(value, shown):
 def test_integer_bounds_are_written_in_full():
     with pytest.raises(ValueError, match=r"allowed: integer in \[0, 2147483647\]$"):
         check_int("seed", -1, 0, 2 ** 31 - 1)
+
+
+def test_the_python_api_takes_no_text_for_a_number():
+    """``check_number`` (the Python API: simulate, the oracle, the envs) refuses text that
+    ``check_real`` (the command line's parsers) reads; before 2026-12-18 ``simulate("0.3",
+    ...)`` and ``equilibria("0.7", ...)`` ran."""
+    from dynamics.equilibrium import alpha_max, equilibria
+    from dynamics.simulation import simulate
+    from dynamics.validation import check_number
+
+    with pytest.raises(ValueError, match=r"^q = '0.3' is a string; allowed: a number$"):
+        check_number("q", "0.3", 0.0, 1.0)
+    assert check_number("q", 0.3, 0.0, 1.0) == 0.3
+    with pytest.raises(ValueError, match=r"^q = '0.7' is a string"):
+        equilibria("0.7", 0.0958, 0.29)
+    with pytest.raises(ValueError, match=r"^q = '0.3' is a string"):
+        alpha_max("0.3")
+    with pytest.raises(ValueError, match=r"^t_end = '0.2' is a string"):
+        simulate(0.3, 0.3, 0.5, 0.0, p=0.3, t_end="0.2", n_modes=3)
+    with pytest.raises(ValueError, match=r"^p = '0.3' is a string; allowed: a number \(at t = 0"):
+        simulate(0.3, 0.3, 0.5, 0.0, p=lambda t: "0.3", t_end=0.2, n_modes=3)
