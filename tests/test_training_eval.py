@@ -295,3 +295,23 @@ def test_env_default_model_rows(tiny_run):
     assert [r["model"] for r in rep.robustness] == ["quasistatic", ENV_DEFAULT_LABEL]
     with pytest.raises(ValueError, match="env-default"):
         evaluate_run(tiny_run, models=("bogus",), episodes=1)
+
+
+def test_measure_shipped_gives_the_own_model_on_the_reference_episodes():
+    """The reference rows run the first ``reference_episodes`` episodes; each carries the
+    own model's metric on those same episodes (``<model>_same_episodes``), the number to
+    compare it with (on Track the first 100 of 300 episodes are harder: 0.038 against 0.032
+    over all, 0.0377 on both models over the same 100)."""
+    from training.measure_shipped import measure
+
+    rows = measure("track", 3, 2, 40000, progress=lambda line: None)
+    alone = measure("track", 2, 0, 40000, progress=lambda line: None)
+    own = {r["action_delay"]: r for r in alone if r["noise_lbar"] == 0.0
+           and r["model"] == "modal"}
+    ref = [r for r in rows if r["model"] == "reference"]
+    assert [r["action_delay"] for r in ref] == [0, 1]
+    for r in ref:
+        key = next(k for k in r if k.endswith("_same_episodes"))
+        same = r[key]["mean_tracking_error"]
+        assert same == own[r["action_delay"]]["mean_tracking_error"]
+        assert abs(same - r["mean_tracking_error"]) < 1e-3

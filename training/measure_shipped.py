@@ -111,6 +111,7 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
     if own == "modal" and not runs_env_default(own, kw0):  # trained off the env default
         conds[3:3] = [(DEFAULT_MODEL, 0, 0.0, episodes), (DEFAULT_MODEL, 1, 0.0, episodes)]
     rows = []
+    own_batches = {}  # delay -> the own model's batch without noise (the reference's twin)
     for model, delay, noise, n in conds:
         if n <= 0:
             continue
@@ -127,9 +128,29 @@ def measure(task: str, episodes: int = 300, reference_episodes: int = 100, seed:
                                    "name", "kind")})
         if task == "restabilize" and model == own:
             row["by_tilt_deg"] = _tilt_bins(env_id, {**kw0, "model": model}, opts, seeds, batch)
+        if model == own and noise == 0.0:
+            own_batches[delay] = batch
+        twin = own_batches.get(delay)
+        if model == "reference" and twin is not None and len(twin.seeds) >= n:
+            # the reference runs the first n episodes: the own model on those same episodes,
+            # so that a difference of subsets is not read as one of models (on Track the
+            # first 100 of 300 are harder: 0.038 against 0.032, and 0.0377 on both models)
+            sub = _first(twin, n)
+            st2 = stats_of(sub, "agent", "agent", task, {}).to_dict()
+            row[f"{own}_same_episodes"] = {k: st2[k] for k in _metrics(task)}
         progress(dumps(row))
         rows.append(row)
     return rows
+
+
+def _first(batch, n):
+    """The first ``n`` episodes of an ``EpisodeBatch`` (no trace)."""
+    import dataclasses
+
+    return dataclasses.replace(
+        batch, seeds=batch.seeds[:n], returns=batch.returns[:n], outcomes=batch.outcomes[:n],
+        restabilize_time=batch.restabilize_time[:n], max_deflection=batch.max_deflection[:n],
+        tracking_error=batch.tracking_error[:n], steps=batch.steps[:n], trace=None)
 
 
 def _metrics(task):
