@@ -245,18 +245,20 @@ def ramp(p_final: float, ramp_time: float):
 
 
 def _control(name, value, low, high, high_open):
-    """A control as a function of time (a constant is checked here, a callable where used)."""
-    if callable(value):
-        return value
-    v = check_number(name, value, low, high, high_open=high_open)
-    return lambda t, v=v: v
+    """A control as a function of time: a constant checked here, a callable checked at every
+    time it is evaluated (the env route's output grid, solve_ivp's own times, an event), a
+    bad value a ValueError naming the time."""
+    if not callable(value):
+        v = check_number(name, value, low, high, high_open=high_open)
+        return lambda t, v=v: v
 
+    def checked(t):
+        try:
+            return check_number(name, value(t), low, high, high_open=high_open)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (at t = {t:g} T0)") from None
 
-def _check_control_value(name, x, low, high, high_open, t):
-    try:
-        return check_number(name, x, low, high, high_open=high_open)
-    except ValueError as exc:
-        raise ValueError(f"{exc} (at t = {t:g} T0)") from None
+    return checked
 
 
 def _derived(model, params, states, p, alpha):
@@ -390,9 +392,8 @@ def simulate(q: float, alpha=0.0, lhat: float = 0.5, damping: float = 0.0, *, p=
     n_modes = check_int("n_modes", n_modes, 1, _m.MAX_MODES)
     pf = _control("p", p, 0.0, None, False)
     af = _control("alpha", alpha, 0.0, 0.5 * math.pi, True)
-    half_pi = 0.5 * math.pi
-    _check_control_value("p", pf(0.0), 0.0, None, False, 0.0)
-    _check_control_value("alpha", af(0.0), 0.0, half_pi, True, 0.0)
+    pf(0.0)  # both checked before any work
+    af(0.0)
     if np.ndim(breakpoints) == 0:
         raise ValueError(f"breakpoints = {breakpoints!r} is not allowed; allowed: a sequence "
                          f"of times >= 0 T0, e.g. (2.0,)")
@@ -539,9 +540,8 @@ def _control_grid(pf, af, t_end, dt):
     """``(t, p, alpha)`` on the output grid of ``t_end``, ``dt`` [T0]: the controls evaluated
     and checked at every output time (a bad value raises, naming the time)."""
     tgrid = _grid(t_end, dt)
-    half_pi = 0.5 * math.pi
-    p = np.array([_check_control_value("p", pf(t), 0.0, None, False, t) for t in tgrid])
-    a = np.array([_check_control_value("alpha", af(t), 0.0, half_pi, True, t) for t in tgrid])
+    p = np.array([pf(t) for t in tgrid])
+    a = np.array([af(t) for t in tgrid])
     return tgrid, p, a
 
 
@@ -683,17 +683,8 @@ def _simulate_reference(model, params, pf, af, y0, t_end, dt, bps, rtol, atol, i
 
     n2 = y0.size
     work = _m.make_work(model)
-    # solve_ivp evaluates the controls at times of its own: checked there as on the env
-    # route's output grid (a NaN or a load below 0 is a ValueError naming it and the time,
-    # not a "diverged" run or a silent use of p < 0)
-    half_pi = 0.5 * math.pi
-    pf_raw, af_raw = pf, af
-
-    def pf(t):
-        return _check_control_value("p", pf_raw(t), 0.0, None, False, t)
-
-    def af(t):
-        return _check_control_value("alpha", af_raw(t), 0.0, half_pi, True, t)
+    # pf, af check every value (_control): at solve_ivp's own times too, so a NaN or a load
+    # below 0 is a ValueError naming it and the time, not a "diverged" run or a silent p < 0
 
     out = np.empty(n2)
     k_hat = params[0]

@@ -175,14 +175,20 @@ def usable_tilts(task, q, straight_tol=0.01):
         i -= 1
     if i == 0:
         return ALPHA_MIN, amax
-    a, b = grid[i - 1], grid[i]  # not usable at a, usable at b
-    for _ in range(40):
-        m = 0.5 * (a + b)
-        if np.isfinite(_scene_goals(task, [m], k, straight_tol)[0, 0]):
-            b = m
-        else:
-            a = m
+    b = _goal_edge(task, k, straight_tol, good=grid[i], bad=grid[i - 1])
     return min(b + 1e-6, amax), amax
+
+
+def _goal_edge(task, k, straight_tol, good, bad):
+    """The edge of the tilts with a goal between a tilt ``good`` with one and ``bad``
+    without: 40 bisections, the last tilt found with a goal."""
+    for _ in range(40):
+        m = 0.5 * (bad + good)
+        if np.isfinite(_scene_goals(task, [m], k, straight_tol)[0, 0]):
+            good = m
+        else:
+            bad = m
+    return good
 
 
 def usable_working_tilts(q, straight_tol=0.01):
@@ -205,13 +211,7 @@ def usable_working_tilts(q, straight_tol=0.01):
     if not ok[0]:
         return None
     j = int(np.argmin(ok))  # the first tilt without a goal; grid[j - 1] has one
-    a, b = grid[j - 1], grid[j]
-    for _ in range(40):
-        m = 0.5 * (a + b)
-        if np.isfinite(_scene_goals("tilt", [m], k, straight_tol)[0, 0]):
-            a = m
-        else:
-            b = m
+    a = _goal_edge("tilt", k, straight_tol, good=grid[j - 1], bad=grid[j])
     return max(a - 1e-6, math.nextafter(amax, 2.0))
 
 

@@ -60,7 +60,7 @@ def add_demo_parser(subparsers) -> None:
                    "of the shipped policy, else 0.3; given, the shipped scene's tilt is "
                    "replaced by the task's default tilt at q unless --alpha-deg)")
     p.add_argument("--seed", type=int, default=0,
-                   help=f"seed of the episode's reset, in [0, {SEED_MAX}] (default: %(default)s)")
+                   help=f"seed of the episode's reset, in [0, {SEED_MAX}]")
     p.add_argument("--out", default="demo_out", metavar="DIR",
                    help="output folder (created if missing)")
     p.add_argument("--frames", type=int, default=80,

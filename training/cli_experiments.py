@@ -249,7 +249,7 @@ def add_experiment_parsers(subparsers) -> None:
     p.add_argument("--elite", type=float, default=0.125, help="elite fraction, in (0, 0.5]")
     p.add_argument("--episodes", type=int, default=1, help="scenes per candidate, in [1, 10000]")
     p.add_argument("--seed", type=int, default=0,
-                   help=f"seed of the optimizer, in [0, {SEED_MAX}] (default: %(default)s)")
+                   help=f"seed of the optimizer, in [0, {SEED_MAX}]")
     p.add_argument("--scene-seed", type=int, default=10_000,
                    help=f"seed of the first scene, in [0, {SEED_MAX}]")
     p.add_argument(

@@ -87,8 +87,7 @@ def add_training_parsers(subparsers) -> None:
     )
     add_run_arguments(p, n_envs_max=BOUNDS["n_envs"][1])
     p.add_argument("--seed", type=int, default=0,
-                   help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}] "
-                   "(default: %(default)s)")
+                   help=f"seed of the agent and the envs, in [0, {BOUNDS['seed'][1]}]")
     p.add_argument("--out", default="runs", metavar="DIR",
                    help="folder of the run folders (created if missing)")
     p.add_argument(
