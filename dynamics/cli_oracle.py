@@ -121,7 +121,13 @@ def _run_path(args) -> int:
     q, lhat, points = _num("q", args.q), _num("lhat", args.lhat), _count("points", args.points)
     alpha = math.radians(_deg(args.alpha_deg))
     plot = _png("plot", args.plot)
-    path = loading_path(q, alpha, points, lhat, stability=not args.no_stability)
+    try:
+        path = loading_path(q, alpha, points, lhat, stability=not args.no_stability)
+    except ValueError as exc:  # a path of several pieces needs more points: name the option
+        msg = str(exc)
+        if msg.startswith("n_points = "):
+            raise ValueError("--points" + msg[len("n_points"):]) from None
+        raise
     stable = None
     if path.stable is not None:  # null where omega2_1 could not be computed (status 3)
         stable = [bool(s) if math.isfinite(w) else None

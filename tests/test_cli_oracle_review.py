@@ -165,6 +165,15 @@ def test_points_are_honoured_exactly(capsys, q, a_deg, n):
         assert d["p"][e["index"]] == pytest.approx(e["p"], rel=1e-9, abs=1e-12)
 
 
+def test_too_few_points_for_a_path_of_three_pieces_names_the_option(capsys):
+    # two snaps (q 0.7, 7.875 deg, lhat 3): three pieces need two points each
+    line = one_line_error(capsys, "path", "--q", "0.7", "--alpha-deg", "7.875", "--lhat", "3",
+                          "--points", "4", "--no-stability")
+    assert line.startswith("rodsleeve path: --points = 4 is too few") and "at least 6" in line
+    d = path_json(capsys, "--q", "0.7", "--alpha-deg", "7.875", "--lhat", "3", "--points", "6")
+    assert len(d["p"]) == 6
+
+
 # 7 ------------------------------------------------------------------ tiny tilt
 @pytest.mark.parametrize("a_deg", [1e-12, 1e-11, 1e-6])
 def test_fold_at_tiny_tilt_is_an_equilibrium(capsys, a_deg):

@@ -275,3 +275,34 @@ def test_nominal_scene_time_is_the_fixed_scene_episode_or_the_time_limit():
     assert t0 == pytest.approx(envs.MAX_EPISODE_STEPS[env_id] * 0.05)
     with pytest.raises(ValueError, match="env_id"):
         nominal_scene_time("RodSleeve/Track-v0", {}, zero, 7)
+
+
+def test_a_trial_crash_keeps_the_folder_marked_failed(tmp_path, tiny_ppo_config, monkeypatch):
+    """A trial that crashes after the up-front checks: the error names the kept folder, which
+    is marked by sweep_failed.json (with the finished trials' rows), and has no results."""
+    from training import sweep as sw
+
+    calls = []
+
+    def fake_trial(config):
+        calls.append(config["seed"])
+        if len(calls) == 2:
+            raise RuntimeError("trial exploded")
+        row = dict.fromkeys(sw._row_keys((0,)), 0.0)
+        row.update(point="", point_id=config["point_id"], seed=config["seed"])
+        return row
+
+    monkeypatch.setattr(sw, "run_trial", fake_trial)
+    cfg = tiny_ppo_config(n_timesteps=1024)
+    with pytest.raises(RuntimeError, match=r"trial exploded \(the sweep folder .* is kept, "
+                                           r"marked by sweep_failed.json: 1 of 3 trials"):
+        sw.run_sweep(sw.SweepSpec(config=str(cfg), seeds=(0, 1, 2), eval_episodes=2,
+                                  out=str(tmp_path), name="boom", backend="serial", reps=200))
+    assert calls == [0, 1]
+    folder = tmp_path / "boom"
+    info = json.loads((folder / sw.FAILED_NAME).read_text())
+    assert info["finished"] == 1 and info["trials"] == 3 and "trial exploded" in info["error"]
+    with open(folder / "trials_partial.csv", newline="") as fh:
+        assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0]
+    assert not (folder / "trials.csv").exists() and not (folder / "sweep.json").exists()
+    assert (folder / "sweep.yaml").exists()

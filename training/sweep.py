@@ -16,6 +16,9 @@ A sweep folder (``<out>/<name>``) holds:
                             (:mod:`training.stats`)
 ``performance_profile.png`` the fraction of seeds above each success rate and below each time
 ``ray/``                    Ray Tune's experiment folder (trial logs, ``result.json``)
+``sweep_failed.json``       only when a trial crashed or the sweep was interrupted: the error
+                            and the number of trials that finished (their rows, serial
+                            backend, in ``trials_partial.csv``); no ``trials.csv`` then
 ==========================  ================================================================
 
 Trials run on a local Ray started by the command (``num_cpus``: the machine's CPU count;
@@ -48,7 +51,7 @@ import yaml
 
 from dynamics.jsonio import dumps
 
-__all__ = ["SEEDS_MAX", "SEED_MAX", "TRIALS_MAX", "SweepResult", "SweepSpec", "check_grid",
+__all__ = ["FAILED_NAME", "SEEDS_MAX", "SEED_MAX", "TRIALS_MAX", "SweepResult", "SweepSpec", "check_grid",
            "grid_points", "run_sweep", "run_trial"]
 
 #: The largest training or evaluation seed of a sweep.
@@ -526,6 +529,27 @@ def _plot(rows, path, task):
     plt.close(fig)
 
 
+#: The file that marks a sweep folder whose trials did not all finish (a crash after the
+#: up-front checks, or an interruption): the error and the trials that finished.
+FAILED_NAME = "sweep_failed.json"
+
+
+def _write_failure(sweep_dir: pathlib.Path, exc: BaseException, rows: list, n_trials: int,
+                   delays) -> None:
+    """Mark ``sweep_dir`` as failed: ``sweep_failed.json`` (the error, the trials that
+    finished) and, where any finished (serial backend), their rows in ``trials_partial.csv``.
+    The folder is kept: the finished trials' run folders are worth their training time."""
+    info = {"error": f"{type(exc).__name__}: {exc}", "trials": n_trials,
+            "finished": len(rows), "partial_rows": "trials_partial.csv" if rows else None}
+    with open(sweep_dir / FAILED_NAME, "w", encoding="utf-8") as fh:
+        fh.write(dumps(info, indent=1))
+    if rows:
+        with open(sweep_dir / "trials_partial.csv", "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(_row_keys(delays)))
+            w.writeheader()
+            w.writerows(rows)
+
+
 def run_sweep(spec: SweepSpec, names: dict | None = None) -> SweepResult:
     """Run the sweep (see the module docstring); raises ``ValueError`` for a bad argument,
     before any folder is made or any trial runs (``names``: the names its message gives the
@@ -575,10 +599,24 @@ def run_sweep(spec: SweepSpec, names: dict | None = None) -> SweepResult:
         for seed in spec.seeds
     ]
     t0 = time.perf_counter()
-    if spec.backend == "serial":
-        rows = [run_trial(c) for c in configs]
-    else:
-        rows = _ray_trials(spec, configs, sweep_dir)
+    rows = []
+    try:
+        if spec.backend == "serial":
+            for c in configs:
+                rows.append(run_trial(c))
+        else:
+            rows = _ray_trials(spec, configs, sweep_dir)
+    except BaseException as exc:  # a trial crashed or was interrupted: say so in the folder
+        _write_failure(sweep_dir, exc, rows, len(configs), spec.eval_delays)
+        if not isinstance(exc, Exception):  # Ctrl-C: as it is, the folder marked
+            raise
+        msg = (f"{exc} (the sweep folder {sweep_dir} is kept, marked by {FAILED_NAME}: "
+               f"{len(rows)} of {len(configs)} trials finished)")
+        try:  # the same type (a ValueError stays a one-line CLI error), else RuntimeError
+            again = type(exc)(msg)
+        except Exception:
+            again = RuntimeError(msg)
+        raise again from exc
     rows.sort(key=lambda r: (r["point_id"], r["seed"]))
     wall = time.perf_counter() - t0
     with open(sweep_dir / "trials.csv", "w", newline="", encoding="utf-8") as fh:
