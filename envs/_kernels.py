@@ -434,10 +434,16 @@ def reset_scene(consts, episode, tab, bounds, obs, info):
     episode[E_SUCCESS_TIME] = -1.0  # until success (no NaN in info: Gymnasium compares infos)
     q = episode[E_QS:E_QS + qs.QS_STATE_SIZE]
     qs.qs_set_state(0.0, 0.0, a0, consts[C_K], q)
-    # the model state (if any) stays zero: straight, l_in = 0, at rest
+    # the model state (if any) stays zero: straight, l_in = 0, at rest; the oracle's lowest
+    # omega^2 of that state (unloaded: the axial spring-mass mode), as a step observes it
+    omega2 = table_lookup(tab, 0, consts, a0, 0.0)
     for i in range(info.shape[0]):
         info[i] = 0.0
-    _observe(consts, episode, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _observe(consts, episode, tab, bounds, obs, info, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, omega2)
+    # the info row of the start (what a step's row says; the native vector env returns it)
+    info[I_ALPHA] = a0
+    info[I_OMEGA2] = omega2
+    info[I_SUCCESS_TIME] = -1.0
     _scene_info(consts, info)
     return OUTCOME_INVALID if bad else 0
 

@@ -860,6 +860,7 @@ class RodSleeveEnv(_import_gym().Env):
             self._margs = cfg.model_arrays()
             self._work = np.zeros(cfg.work_size)
         self._outcome = kernels.OUTCOME_INVALID  # until reset
+        self._has_episode = False
         self._steps = 0
         self._wrapper_limit = math.inf
         self._limit_checked = False
@@ -905,6 +906,7 @@ class RodSleeveEnv(_import_gym().Env):
         if rc != 0:  # not reached: EnvConfig refuses scenes without a goal
             raise RuntimeError(f"the scene {scene} has no goal at q = {cfg.q:g}")
         self._outcome = kernels.OUTCOME_RUNNING
+        self._has_episode = True
         self._steps = 0
         if self._delay is not None:
             self._delay[:] = 0.0
@@ -990,6 +992,8 @@ class RodSleeveEnv(_import_gym().Env):
     def render(self):
         if self.render_mode is None:
             return None
+        if not self._has_episode:  # no episode yet: nothing to draw
+            raise RuntimeError("render() called before reset(); call reset() first")
         from .rendering import Renderer
 
         if self._renderer is None:

@@ -479,6 +479,8 @@ class RodSleeveVectorEnv(VectorEnv):
     def render(self):
         if self.render_mode is None:
             return None
+        if self._rngs is None:  # no episodes yet: nothing to draw
+            raise RuntimeError("render() called before reset(); call reset() first")
         from .rendering import Renderer
 
         if self._renderer is None:
