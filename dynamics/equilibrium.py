@@ -631,7 +631,8 @@ def _lower_path(alpha, k_hat, lhat, n, theta_start, shared_start=False):
     Returns exactly ``n`` points (``ValueError`` if fewer than two per piece). With
     ``shared_start``, the first point (at ``theta_start``) is left out when the path
     continues smoothly from it (the caller has that point already); a snap at the start
-    then has index ``-1``.
+    then has index ``-1``. When that snap ejects the rod (no state in the sleeve at its load:
+    the perfect rod just past q = 1 at lhat ~ 0), no point at all: empty arrays and the snap.
 
     Past ``pi - theta_l - alpha = 1e-9`` (the far branch at large loads: big ``lhat`` or
     stiff springs) the path goes on in the limit ``eta -> 1``
@@ -683,6 +684,13 @@ def _lower_path(alpha, k_hat, lhat, n, theta_start, shared_start=False):
         while k < len(extrema) and extrema[k][1] <= cursor:
             k += 1
     ejected_by_snap = bool(snaps) and snaps[-1][2] is None
+    if ejected_by_snap and not pieces:
+        # the load falls from the start and no state in the sleeve carries it (the perfect
+        # rod just past q = 1 at lhat ~ 0): ejected at once, no point past the start
+        p_x, th_x, _, _ = snaps[0]
+        empty = np.empty(0)
+        return (empty, empty.copy(), empty.copy(), empty.copy(), empty.copy(), empty.copy(),
+                [PathEvent("snap", p_x, th_x, -1, None)])
     if not ejected_by_snap:
         if in_limit:
             pieces.append(("limit", snaps[-1][0], lhat, False))
@@ -751,7 +759,10 @@ def loading_path(q: float, alpha: float, n_points: int = 1000, lhat: float = 0.5
       jump, at that load, to the next stable equilibrium on the same branch.
     - ``alpha = 0`` (the perfect system): straight to full insertion (``p = 1``) if ``q < 1``;
       otherwise straight until the bifurcation at ``p (1 - p)^2 = 4 / (27 q)``, then the bent
-      branch (with a snap when the bifurcation is subcritical, ``1 <= q < 27/16``).
+      branch (with a snap when the bifurcation is subcritical, ``1 <= q < 27/16``; where no
+      bent state in the sleeve carries that load, at ``lhat ~ 0``, the snap ejects the rod
+      and the path ends at the bifurcation with a ``"snap"`` event whose ``theta_l_after``
+      is ``None``).
 
     Exactly ``n_points`` points, spread evenly in arc length of ``(p, u2, theta_l)`` over
     each piece (at least two on each: a snap ends one piece and starts the next, at the same
@@ -846,6 +857,8 @@ def _perfect_path(q, k_hat, lhat, n):
     # the load), which the straight part ends with, so it is not repeated
     th_b, p_b, u1_b, u2_b, l_b, kap_b, ev = _lower_path(0.0, k_hat, lhat, n - n_straight, 1e-9,
                                                         shared_start=True)
+    if len(p_b) == 0:  # ejected by the snap at the bifurcation: the path is the straight part
+        n_straight = n
     p_s = np.linspace(0.0, p_cr, n_straight)
     z = np.zeros(n_straight)
     events = [PathEvent("bifurcation", p_cr, 0.0, n_straight - 1)]

@@ -15,7 +15,10 @@
 - ``fig8_q0.45_paths.png``: q = 0.45 paths for alpha = 9 and 20 deg, deflection and insertion
   (paper Fig. 8).
 
-Every curve is computed, none is digitized from the paper.
+Every curve is computed, none is digitized from the paper. Paths are drawn stable solid,
+unstable dashed, and a snap (a dynamic jump at constant load) as a dotted arrow with its own
+legend entry, never as a line of equilibria; Fig. 4's roots run through both folds (the
+oracle's, :func:`fold_thetas`), where the low and high roots meet.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ import numpy as np
 
 from .params import RodSleeveParameters
 
-__all__ = ["paper_figures", "plot_path", "plot_equilibria", "plot_map", "draw_rod"]
+__all__ = ["paper_figures", "plot_path", "plot_equilibria", "plot_map", "draw_rod",
+           "branch_curves_through_folds", "fold_thetas"]
 
 STABLE_STYLE = dict(ls="-", lw=1.6)
 UNSTABLE_STYLE = dict(ls="--", lw=1.0)
@@ -54,6 +58,51 @@ def _split_by_stability(x, y, stable):
         ys[i] = y[i] if stable[i + 1] else ys[i]
         yu[i] = y[i] if not stable[i + 1] else yu[i]
     return ys, yu
+
+
+SNAP_STYLE = dict(ls=":", lw=1.0)
+SNAP_LABEL = "snap: jump at constant load (not equilibria)"
+
+
+def _snap_jumps(path):
+    """``(i, i + 1)`` for each snap of ``path`` that lands on a later point of it: the two
+    points are the states before and after a dynamic jump at one load, not joined by
+    equilibria (a snap that ejects the rod ends the path)."""
+    n = len(path.p)
+    return [(e.index, e.index + 1) for e in path.events
+            if e.kind == "snap" and 0 <= e.index < n - 1]
+
+
+def _plot_path_curve(ax, path, x, y, color, *, stable=None, label=None, stable_style=None,
+                     unstable_style=None, unstable_color=None):
+    """Draw one loading path ``(x, y)``: stable solid, unstable dashed, and each snap as a
+    dotted arrow from the state before the jump to the state after it, never as a line of
+    equilibria. Returns whether a snap was drawn."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if stable is None:
+        stable = path.stable if path.stable is not None else np.ones(len(x), dtype=bool)
+    stable = np.asarray(stable, dtype=bool)
+    jumps = _snap_jumps(path)
+    cuts = [0] + [j for _, j in jumps] + [len(x)]
+    first = True
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if b <= a:
+            continue
+        ys, yu = _split_by_stability(x[a:b], y[a:b], stable[a:b])
+        ax.plot(x[a:b], ys, color=color, **(stable_style or STABLE_STYLE),
+                label=label if first else None)
+        ax.plot(x[a:b], yu, color=unstable_color or color, **(unstable_style or UNSTABLE_STYLE))
+        first = False
+    for i, j in jumps:
+        ax.annotate("", xy=(x[j], y[j]), xytext=(x[i], y[i]),
+                    arrowprops=dict(arrowstyle="->", color=color, shrinkA=0, shrinkB=0,
+                                    **SNAP_STYLE))
+    return bool(jumps)
+
+
+def _snap_legend_entry(ax, color="0.3"):
+    """A legend entry for the snap style (an empty line: the arrows carry no label)."""
+    ax.plot([], [], color=color, **SNAP_STYLE, label=SNAP_LABEL)
 
 
 def _to_drawing(alpha, x, y):
@@ -83,11 +132,11 @@ def plot_path(path, filename):
     """The loading path: p against u2 and u1 (stable solid, unstable dashed), with events."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharey=True)
-    stable = path.stable if path.stable is not None else np.ones_like(path.p, dtype=bool)
     for ax, u, name in ((axes[0], path.u2, "u2"), (axes[1], path.u1, "u1")):
-        ys, yu = _split_by_stability(u, path.p, stable)
-        ax.plot(u, ys, color="C0", **STABLE_STYLE)
-        ax.plot(u, yu, color="C3", **UNSTABLE_STYLE)
+        snapped = _plot_path_curve(ax, path, u, path.p, "C0", unstable_color="C3")
+        if snapped:
+            _snap_legend_entry(ax, "C0")
+            ax.legend(fontsize=7, loc="best")
         for e in path.events:
             ax.plot(u[e.index], path.p[e.index], "ko", ms=4)
             ax.annotate(e.kind, (u[e.index], path.p[e.index]), fontsize=7,
@@ -126,34 +175,73 @@ def plot_equilibria(res, filename):
     return filename
 
 
+def _region_label_spot(m, ok):
+    """Where to write "restabilization": the paper's spot (q 0.15, 10 deg) if it lies in the
+    shaded region of this grid, else the middle of the region's q span at a third of
+    ``alpha_max`` there; None when no grid point restabilizes."""
+    if not np.any(m.restabilizes):
+        return None
+    qs = m.q[np.any(m.restabilizes, axis=1)]
+    if qs.min() <= 0.15 <= qs.max():
+        i = int(np.argmin(np.abs(m.q - 0.15)))
+        if ok[i] and m.alpha.min() <= math.radians(10.0) < min(m.alpha_max[i], m.alpha.max()):
+            return 0.15, 10.0, "left", "baseline"
+    q_mid = 0.5 * (qs.min() + qs.max())
+    i = int(np.argmin(np.abs(m.q - q_mid)))
+    a_top = math.degrees(m.alpha_max[i]) if ok[i] else math.degrees(m.alpha.max())
+    a_lo = math.degrees(m.alpha.min())
+    return q_mid, a_lo + (min(a_top, math.degrees(m.alpha.max())) - a_lo) / 3.0, "center", "center"
+
+
 def plot_map(m, filename):
-    """The restabilization region (paper Fig. 5) with the inset of the largest deflection."""
+    """The restabilization region (paper Fig. 5) with the inset of the largest deflection.
+
+    Each element is drawn only where it applies to the grid: the shading and its label where
+    some point restabilizes, ``alpha_max(q)`` and the paper's fit over the grid's ``q < 1``,
+    the inset where the largest deflection is known; a grid without restabilization says so.
+    """
     from .equilibrium import alpha_max_fit
 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.2, 4.2))
     a_deg = np.degrees(m.alpha)
-    ax.contourf(m.q, a_deg, m.restabilizes.T.astype(float), levels=[0.5, 1.5], colors=["#cfe3f7"])
-    ok = m.q < 1.0
-    ax.plot(m.q[ok], np.degrees(m.alpha_max[ok]), "r-", lw=1.8, label="alpha_max(q)")
-    qq = np.linspace(max(m.q.min(), 1e-3), 1.0, 200)
-    ax.plot(qq, np.degrees(alpha_max_fit(qq)), "b--", lw=1.0, label="fit, paper Eq. (cerchio)")
+    any_restab = bool(np.any(m.restabilizes))
+    if any_restab:
+        ax.contourf(m.q, a_deg, m.restabilizes.T.astype(float), levels=[0.5, 1.5],
+                    colors=["#cfe3f7"])
+    ok = (m.q < 1.0) & np.isfinite(m.alpha_max)
+    if np.any(ok):
+        ax.plot(m.q[ok], np.degrees(m.alpha_max[ok]), "r-", lw=1.8, label="alpha_max(q)")
+        q_lo, q_hi = max(float(m.q.min()), 1e-3), min(float(m.q.max()), 1.0)
+        if q_lo < q_hi:
+            qq = np.linspace(q_lo, q_hi, 200)
+            ax.plot(qq, np.degrees(alpha_max_fit(qq)), "b--", lw=1.0,
+                    label="fit, paper Eq. (cerchio)")
+        ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("q")
     ax.set_ylabel("alpha [deg]")
-    ax.set_xlim(0, max(1.0, m.q.max()))
+    ax.set_xlim(float(m.q.min()), float(m.q.max()))
     ax.set_ylim(0, 90)
-    ax.text(0.15, 10, "restabilization", fontsize=9)
-    ax.legend(loc="upper right", fontsize=8)
-    ins = ax.inset_axes([0.55, 0.35, 0.4, 0.3])
-    ins.plot(m.q[ok], m.max_deflection[ok], "k-", lw=1.2)
-    if np.any(ok & np.isfinite(m.max_deflection)):
-        i = int(np.nanargmax(np.where(ok, m.max_deflection, np.nan)))
+    spot = _region_label_spot(m, ok)
+    if spot is not None:
+        ax.text(spot[0], spot[1], "restabilization", fontsize=9, ha=spot[2], va=spot[3])
+    else:
+        ax.text(0.5, 0.5, "no restabilization on this grid", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9)
+    known = ok & np.isfinite(m.max_deflection)
+    if np.any(known):
+        ins = ax.inset_axes([0.55, 0.35, 0.4, 0.3])
+        ins.plot(m.q[known], m.max_deflection[known], "k-", lw=1.2)
+        i = int(np.nanargmax(np.where(known, m.max_deflection, np.nan)))
         ins.plot(m.q[i], m.max_deflection[i], "ro", ms=3)
-        ins.annotate(f"{m.max_deflection[i]:.3f} at q = {m.q[i]:.2f}", (m.q[i], m.max_deflection[i]),
-                     fontsize=6, xytext=(2, -10), textcoords="offset points")
-    ins.set_xlabel("q", fontsize=7)
-    ins.set_ylabel("max u2/lbar", fontsize=7)
-    ins.tick_params(labelsize=6)
+        top = float(m.max_deflection[i])
+        ins.set_ylim(0.0, 1.4 * top if top > 0.0 else 1.0)
+        # in the inset's own coordinates, above the curve: it cannot run off the inset
+        ins.text(0.04, 0.95, f"{top:.3f} at q = {m.q[i]:.2f}", transform=ins.transAxes,
+                 fontsize=6, ha="left", va="top")
+        ins.set_xlabel("q", fontsize=7)
+        ins.set_ylabel("max u2/lbar", fontsize=7)
+        ins.tick_params(labelsize=6)
     fig.tight_layout()
     fig.savefig(filename, dpi=90)
     plt.close(fig)
@@ -166,6 +254,7 @@ def _fig2(out, lhat):
 
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(7, 7))
+    snapped = False
     for row, q in enumerate((0.3, 1.2)):
         for col, a_deg in enumerate((0.0, 26.78)):
             ax = axes[row, col]
@@ -181,13 +270,15 @@ def _fig2(out, lhat):
                 ax.annotate(f"p={path.p[i]:.2f}", _to_drawing(eq.alpha, 1 + eq.u1, eq.u2),
                             fontsize=6, xytext=(2, 2), textcoords="offset points")
             X, Y = _to_drawing(path.alpha, 1 + path.u1, path.u2)
-            ax.plot(X, Y, "r--", lw=1.0)
+            snapped |= _plot_path_curve(ax, path, X, Y, "r", stable=np.ones(len(X), bool),
+                                        stable_style=dict(ls="--", lw=1.0))
             ax.set_aspect("equal")
             ax.set_xlim(-0.9, 1.3)
             ax.set_ylim(-1.2, 1.1)
             ax.set_title(f"q = {q}, alpha = {a_deg} deg", fontsize=9)
             ax.tick_params(labelsize=7)
-    fig.suptitle("deformed shapes along monotonic loading (paper Fig. 2); tip trajectory dashed",
+    fig.suptitle("deformed shapes along monotonic loading (paper Fig. 2); tip trajectory dashed"
+                 + ("; snaps dotted arrows" if snapped else ""),
                  fontsize=9)
     fig.tight_layout()
     name = os.path.join(out, "fig2_deformed_shapes.png")
@@ -209,9 +300,9 @@ def _fig3(out, lhat):
     proto, p_exp = prototype_experiment_loads()
     path = loading_path(proto.q, proto.tilt, 600, lhat, stability=True)
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.8), gridspec_kw={"width_ratios": [1.3, 1]})
-    ys, yu = _split_by_stability(path.u2, path.p, path.stable)
-    ax.plot(path.u2, ys, "k-", lw=1.5)
-    ax.plot(path.u2, yu, "k--", lw=1.0)
+    if _plot_path_curve(ax, path, path.u2, path.p, "k", stable_style=dict(ls="-", lw=1.5)):
+        _snap_legend_entry(ax, "k")
+        ax.legend(fontsize=7)
     u2_exp = np.interp(p_exp, path.p, path.u2)
     ax.plot(u2_exp, p_exp, "o", color="red", ms=6, zorder=3)
     for lab, u, pp in zip("ABCDE", u2_exp, p_exp):
@@ -242,15 +333,70 @@ def draw_shape_xy(eq):
     return x, y
 
 
+def fold_thetas(q, alpha):
+    """The tip rotations at which the low and high roots of the cubic join (the discriminant,
+    paper Eq. (discriminant), vanishes: ``c D^2 = 4 k_hat / 27``), located by the oracle's
+    root finder: ``()`` without restabilization, else ``(near, far)`` around the gap in
+    ``theta_l`` with no first-mode equilibrium (one value where they touch, at ``alpha_max``).
+    The near one is the loading path's ``"fold"``."""
+    from . import _closed_form as cf
+    from .equilibrium import _fold_theta
+    from .params import spring_stiffness_from_q
+
+    k_hat = spring_stiffness_from_q(q)
+    G, theta_argmax = cf.max_fold_function(alpha)
+    target = 4.0 * k_hat / 27.0
+    if not (alpha > 0.0 and G >= target):
+        return ()
+    near = float(_fold_theta(alpha, k_hat, theta_argmax))
+    f_top = float(cf.fold_function(theta_argmax, alpha)) - target
+    hi = 0.5 * math.pi - alpha  # c = 0 there: the fold function is zero
+    if f_top <= 0.0:
+        return (near,)
+    far = float(cf.brent_root(1, theta_argmax, hi, f_top, float(cf.fold_function(hi, alpha))
+                              - target, alpha, k_hat, 0.0, target, 0.0))
+    return near, far
+
+
+def branch_curves_through_folds(q, alpha, n_points, lhat):
+    """:func:`dynamics.equilibrium.branch_curves` (with stability) with the fold states
+    inserted (:func:`fold_thetas`), where ``p_low = p_high = 1/(3 c)``, so that the low and
+    high roots are drawn joining where they join. A fold state takes the stability of its
+    grid neighbour on each root (``omega^2 = 0`` at the fold itself), or ``nan`` out of the
+    sleeve."""
+    from . import _closed_form as cf
+    from .equilibrium import BranchCurves, branch_curves
+    from .params import spring_stiffness_from_q
+
+    b = branch_curves(q, alpha, n_points, lhat, stability=True)
+    k_hat = spring_stiffness_from_q(q)
+    th, lo, hi = b.theta_l, b.p_low, b.p_high
+    om_lo, om_hi = b.omega2_low, b.omega2_high
+    for theta_f in fold_thetas(q, alpha):
+        _, p_f = cf.loop_point(0.0, theta_f, alpha, k_hat)  # the double root at theta_f
+        j = int(np.searchsorted(th, theta_f))
+        # the neighbour on the side where both roots exist
+        nb = j - 1 if j > 0 and np.isfinite(lo[j - 1]) and np.isfinite(hi[j - 1]) else j
+        nb = min(nb, len(th) - 1)
+        inside = cf.tip_state(theta_f, alpha, k_hat, p_f)[0] > -lhat
+        w_lo = om_lo[nb] if inside else np.nan
+        w_hi = om_hi[nb] if inside else np.nan
+        th = np.insert(th, j, theta_f)
+        lo, hi = np.insert(lo, j, p_f), np.insert(hi, j, p_f)
+        om_lo, om_hi = np.insert(om_lo, j, w_lo), np.insert(om_hi, j, w_hi)
+    return BranchCurves(b.q, b.alpha, th, lo, hi, om_lo, om_hi)
+
+
 def _fig4(out, q, tilts_deg, lhat):
-    from .equilibrium import branch_curves, loading_path
+    from .equilibrium import loading_path
 
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.6))
+    snapped = False
     for k, a_deg in enumerate(tilts_deg):
         a = math.radians(a_deg)
         color = ("C0", "C6", "C2")[k]
-        b = branch_curves(q, a, 500, lhat, stability=True)
+        b = branch_curves_through_folds(q, a, 500, lhat)
         for p_branch, om in ((b.p_low, b.omega2_low), (b.p_high, b.omega2_high)):
             ok = np.isfinite(p_branch) & np.isfinite(om)
             ys, yu = _split_by_stability(b.theta_l, np.where(ok, p_branch, np.nan), om > 0)
@@ -260,11 +406,8 @@ def _fig4(out, q, tilts_deg, lhat):
         for e in path.events:
             if e.kind == "fold":
                 axes[0].plot(e.theta_l / math.pi, e.p, "o", mfc="none", color=color)
-        st = path.stable
         for ax, u in ((axes[1], path.u2), (axes[2], path.u1)):
-            ys, yu = _split_by_stability(u, path.p, st)
-            ax.plot(u, ys, color=color, **STABLE_STYLE, label=f"alpha = {a_deg} deg")
-            ax.plot(u, yu, color=color, **UNSTABLE_STYLE)
+            snapped |= _plot_path_curve(ax, path, u, path.p, color, label=f"alpha = {a_deg} deg")
     axes[0].set_xlabel("theta_l / pi")
     axes[0].set_ylabel("p")
     axes[0].set_ylim(0, 2.0)
@@ -273,6 +416,8 @@ def _fig4(out, q, tilts_deg, lhat):
     axes[2].set_xlabel("u1(lbar)/lbar")
     for ax in axes:
         ax.grid(alpha=0.3)
+    if snapped:
+        _snap_legend_entry(axes[1])
     axes[1].legend(fontsize=7)
     axes[1].set_ylim(0, 1.6)
     axes[2].set_ylim(0, 1.6)
@@ -329,12 +474,14 @@ def _fig8(out, lhat):
 
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharey=True)
+    snapped = False
     for a_deg, color in ((9.0, "#e377c2"), (20.0, "#1f77b4")):
         path = loading_path(0.45, math.radians(a_deg), 500, lhat, stability=True)
         for ax, u in ((axes[0], path.u2), (axes[1], path.l_eq)):
-            ys, yu = _split_by_stability(u, path.p, path.stable)
-            ax.plot(u, ys, color=color, **STABLE_STYLE, label=f"alpha = {a_deg:g} deg")
-            ax.plot(u, yu, color=color, **UNSTABLE_STYLE)
+            snapped |= _plot_path_curve(ax, path, u, path.p, color,
+                                        label=f"alpha = {a_deg:g} deg")
+    if snapped:
+        _snap_legend_entry(axes[0])
     axes[0].set_xlabel("u2(lbar)/lbar")
     axes[1].set_xlabel("l_eq/lbar")
     axes[0].set_ylabel("p")

@@ -3,8 +3,9 @@
 The demo lives in the training layer (the CLI above the environments), because it runs the
 trained policies: ``envs`` imports nothing from ``training``. The GIF's frames are spaced
 evenly over the episode actually run (at least 40, at least 2 s); the plot shows the rod
-against the oracle's quasi-static path, the deflection and insertion over time, and the
-controls the agent sets (load and tilt) over time. Both files are written atomically
+against the oracle's quasi-static path, the deflection and insertion over time (on Track
+with the reference ``u_ref(t)`` it tracks), and the controls the agent sets (load and tilt)
+over time. Both files are written atomically
 (nothing is left on a failure). Registration (:func:`add_demo_parser`) imports nothing
 heavy; numba, Gymnasium, matplotlib and pillow are imported when the command runs.
 """
@@ -108,7 +109,7 @@ def _episode(env, policy, seed, draw_steps=None):
         obs, r, term, trunc, info = env.step(policy(obs))
         total += r
         rows.append((info["t"], info["p"], info["alpha"], info["u2"], info["u2_eq"],
-                     info["l_in"], info["l_eq"]))
+                     info["l_in"], info["l_eq"], info["u_ref"]))
         i += 1
         if draw_steps is not None and (i in draw or term or trunc):
             frames.append((i, env.render()))
@@ -272,7 +273,7 @@ def _plot(rows, env, path, env_id):
     from dynamics.equilibrium import loading_path
 
     cfg = env.unwrapped.config
-    t, p, a, u2, u2eq, l_in, l_eq = rows.T
+    t, p, a, u2, u2eq, l_in, l_eq, u_ref = rows.T
     fig, axs = plt.subplots(1, 3, figsize=(15, 4))
     ax = axs[0]
     for alpha in sorted({round(float(a[0]), 9), round(float(a[-1]), 9),
@@ -290,6 +291,10 @@ def _plot(rows, env, path, env_id):
     ax.plot(t, u2eq, "--", label="u2_eq (oracle at the current load)")
     ax.plot(t, l_in, label="l_in (rod)")
     ax.plot(t, l_eq, ":", label="l_eq (oracle)")
+    if cfg.task == "track":  # the reference the agent tracks, u_ref(t), on the same axes as u2
+        # a wide grey band behind u2, so that both stay visible where they agree
+        ax.plot(t, u_ref, "-", color="0.6", lw=4.0, alpha=0.6, zorder=1,
+                label="u_ref (Track reference)")
     ax.set_xlabel("t / T0")
     ax.set_ylabel("lbar")
     ax.legend(fontsize=7)
