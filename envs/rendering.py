@@ -9,7 +9,16 @@ the current load and tilt as a ghost (light), the load arrow at the tip (red, le
 ``p``), the configurational force ``F_c = M^2/(2B)`` at the exit (green, along the sleeve
 axis outward, length ``F_c / (k lbar)`` times 4), and a bar for the load.
 
-``human`` mode shows the frames with matplotlib (imported lazily).
+The drawing scales with the scene: ``_SCALE`` = 118 px/lbar with the exit at ``_EXIT_PX``
+while the sleeve fits (``lhat`` up to 0.9 at tilts up to 52 deg, the default 0.5
+included), a smaller scale above, so that the sleeve bottom, the spring and the inner end of
+the rod stay in the 400x400 frame for every ``lhat`` the envs accept (0.05-4) and every tilt
+of the env (:func:`layout`). Lengths (rod, sleeve, spring, the arrows' lengths) scale; line
+widths, the wall gap, the spring's zigzag and the arrowheads keep their size in pixels.
+
+``human`` mode shows the frames with matplotlib (imported lazily); it needs an interactive
+matplotlib backend and raises ``RuntimeError`` at the first frame under a non-interactive
+one (``agg``, the fallback with no display), as Gymnasium's own envs fail with no display.
 """
 
 from __future__ import annotations
@@ -23,12 +32,59 @@ from dynamics import quasistatic as qs
 
 from . import _kernels as kernels
 
-__all__ = ["Renderer", "draw_polyline"]
+__all__ = ["Renderer", "draw_polyline", "layout"]
 
 SIZE = 400
-_SCALE = 118.0        # pixels per lbar
+_SCALE = 118.0        # pixels per lbar at the default scene (the largest scale)
 _EXIT_PX = (200.0, 150.0)
 _N_SHAPE = 24
+_SLEEVE_EXTRA = 1.15  # the drawn sleeve reaches lhat + this beyond the exit [lbar]
+_TOP_PX = 32.0        # room above the exit: the outside rod, 1 lbar, ends here at alpha 0
+_MARGIN_PX = 8.0      # kept free at the bottom and right edges (the walls' width)
+_NON_INTERACTIVE = ("agg", "cairo", "pdf", "pgf", "ps", "svg", "template")
+
+
+def layout(lhat: float, alpha_max: float) -> tuple[float, float, float]:
+    """``(scale [px/lbar], exit_x, exit_y)`` of the frame for a scene of inside length
+    ``lhat`` and tilts up to ``alpha_max`` [rad].
+
+    The sleeve (depth ``lhat + 1.15``, downwards and to the right by ``alpha``) and 1 lbar of
+    outside rod above the exit must fit: ``32 + scale (1 + depth) <= 392`` and ``200 + scale
+    depth sin(alpha_max) <= 392``; the scale is the largest such, at most 118 (the default
+    scene's look: exit at (200, 150)).
+    """
+    depth = lhat + _SLEEVE_EXTRA
+    scale = min(_SCALE, (SIZE - _MARGIN_PX - _TOP_PX) / (1.0 + depth))
+    s = math.sin(min(max(alpha_max, 0.0), 0.5 * math.pi))
+    if s > 0.0:
+        scale = min(scale, (SIZE - _MARGIN_PX - _EXIT_PX[0]) / (depth * s))
+    return scale, _EXIT_PX[0], _TOP_PX + scale
+
+
+def _check_interactive_backend():
+    """Raise ``RuntimeError`` unless matplotlib's backend can show a window (human mode)."""
+    try:
+        import matplotlib
+    except ImportError as exc:
+        from gymnasium.error import DependencyNotInstalled
+
+        raise DependencyNotInstalled(
+            'render_mode="human" needs matplotlib, run `pip install matplotlib`; or use '
+            'render_mode="rgb_array"') from exc
+    try:
+        import matplotlib.pyplot  # noqa: F401  (resolves the automatic backend)
+    except ImportError as exc:  # a requested backend (MPLBACKEND) that cannot load
+        raise RuntimeError(f'render_mode="human" cannot show frames: matplotlib\'s backend '
+                           f'failed to load ({exc}); use render_mode="rgb_array"') from exc
+    backend = str(matplotlib.get_backend())
+    if backend.lower() in _NON_INTERACTIVE:
+        raise RuntimeError(
+            f'render_mode="human" cannot show frames: matplotlib\'s backend is {backend!r}, '
+            "which is non-interactive (matplotlib falls back to it with no display or when an "
+            "interactive backend cannot start; or MPLBACKEND / matplotlib.use() chose it): "
+            'frames would not be shown. Use render_mode="rgb_array" (render() returns the '
+            "frame) or run with a display and an interactive backend (e.g. MPLBACKEND=TkAgg "
+            "or QtAgg).")
 
 
 @numba.njit(cache=True)
@@ -65,15 +121,15 @@ def draw_polyline(img, xs, ys, width, r, g, b):
 
 
 @numba.njit(cache=True)
-def _to_px(x, y, alpha, out_x, out_y):
+def _to_px(x, y, alpha, scale, exit_x, exit_y, out_x, out_y):
     """Sleeve-frame points to pixels (load pointing down the image)."""
     ca = math.cos(alpha)
     sa = math.sin(alpha)
     for i in range(x.shape[0]):
         X = -sa * x[i] - ca * y[i]
         Y = ca * x[i] - sa * y[i]
-        out_x[i] = _EXIT_PX[0] + _SCALE * X
-        out_y[i] = _EXIT_PX[1] - _SCALE * Y
+        out_x[i] = exit_x + scale * X
+        out_y[i] = exit_y - scale * Y
 
 
 @numba.njit(cache=True)
@@ -115,6 +171,23 @@ class Renderer:
             self._phi = np.empty((config.model_modes, xi.size))
             mode_values(xi, config.model_modes, self._phi)
         self._ghost_cache = {}
+        # the largest tilt the env can draw: its tilt, range, and any reset option's tilt
+        a_hi = max(float(config.alpha), float(getattr(config, "tilt_hi", 0.0)),
+                   float(getattr(config, "alpha_range", (0.0, 0.0))[1]),
+                   float(getattr(config, "usable_alpha", (0.0, 0.0))[1]))
+        #: pixels per lbar and the exit's pixel position (:func:`layout`)
+        self.scale, self.exit_x, self.exit_y = layout(float(config.lhat), a_hi)
+        # glyphs (wall gap, spring zigzag, arrowheads) are given in lbar at the default
+        # scale: this factor keeps their size in pixels
+        self._g = _SCALE / self.scale
+
+    def to_px(self, x, y, alpha):
+        """Pixel coordinates ``(px, py)`` of sleeve-frame points ``x, y`` [lbar]."""
+        x = np.atleast_1d(np.asarray(x, float))
+        y = np.atleast_1d(np.asarray(y, float))
+        px, py = np.empty(x.size), np.empty(x.size)
+        _to_px(x, y, float(alpha), self.scale, self.exit_x, self.exit_y, px, py)
+        return px, py
 
     def _ghost(self, q_state):
         """The oracle's equilibrium shape (x, y) at the quasi-static state (cached)."""
@@ -128,13 +201,19 @@ class Renderer:
             return got
         cfg = self.config
         l_eq = float(q_state[qs.QS_L])
-        # the outside part, drawn from the exit; an ejected or fully inserted end state
-        # (l_eq outside (-lhat, 1)) has no oracle shape: a straight stub is drawn there
-        l_eq = min(max(l_eq, -cfg.lhat), 1.0)
+        # the outside part, drawn from the exit. At and past ejection (l_eq <= -lhat) the
+        # state is still the oracle's bent equilibrium (its tip at (1 + u1, u2)): drawn as
+        # such, ``shape`` told the longer outside length by an lhat of at least -l_eq. A
+        # fully inserted state (l_eq >= 1) has no outside part (a point at the exit); a
+        # straight or non-finite state a straight stub
+        if not math.isfinite(l_eq):
+            l_eq = 0.0
+        l_eq = min(l_eq, 1.0)
         x = y = None
-        if th > 0.0 and p > 0.0 and -cfg.lhat < l_eq < 1.0:
-            eq = Equilibrium(cfg.q, a, p, cfg.lhat, th, l_eq, float(q_state[qs.QS_U1]),
-                             float(q_state[qs.QS_U2]), float(q_state[qs.QS_KAPPA]), 0.0, "low")
+        if th > 0.0 and p > 0.0 and l_eq < 1.0:
+            eq = Equilibrium(cfg.q, a, p, max(cfg.lhat, -l_eq), th, l_eq,
+                             float(q_state[qs.QS_U1]), float(q_state[qs.QS_U2]),
+                             float(q_state[qs.QS_KAPPA]), 0.0, "low")
             try:
                 _, x, y = shape(eq, np.linspace(l_eq, 1.0, _N_SHAPE))
             except ValueError:
@@ -150,7 +229,8 @@ class Renderer:
     def _line(self, x, y, alpha, width, color):
         n = len(x)
         px, py = self._px[:n], self._py[:n]
-        _to_px(np.asarray(x, float), np.asarray(y, float), alpha, px, py)
+        _to_px(np.asarray(x, float), np.asarray(y, float), alpha, self.scale, self.exit_x,
+               self.exit_y, px, py)
         draw_polyline(self._img, px, py, width, *color)
 
     def draw(self, consts_row, episode_row, info_row) -> np.ndarray:
@@ -168,8 +248,9 @@ class Renderer:
             y_state = None
             l_in = float(qst[qs.QS_L])
         # sleeve walls and bottom (fixed), from the exit to beyond the spring's seat
-        depth = lhat + 1.15
-        w = 0.035
+        g = self._g
+        depth = lhat + _SLEEVE_EXTRA
+        w = 0.035 * g
         self._line([0.0, -depth], [w, w], alpha, 3.0, (120, 120, 120))
         self._line([0.0, -depth], [-w, -w], alpha, 3.0, (120, 120, 120))
         self._line([-depth, -depth], [-w, w], alpha, 4.0, (80, 80, 80))
@@ -178,8 +259,8 @@ class Renderer:
         n_z = 12
         zx = np.linspace(-depth, x_end, 2 * n_z + 1)
         zy = np.zeros_like(zx)
-        zy[1:-1:2] = 0.025
-        zy[2:-1:2] = -0.025
+        zy[1:-1:2] = 0.025 * g
+        zy[2:-1:2] = -0.025 * g
         self._line(zx, zy, alpha, 1.6, (200, 120, 20))
         # ghost: the oracle's equilibrium at the current load and tilt
         gx, gy = self._ghost(qst)
@@ -198,12 +279,13 @@ class Renderer:
         p = float(episode_row[kernels.E_P])
         tip = (xs[-1], ys[-1])
         ca, sa = math.cos(alpha), math.sin(alpha)
-        Lp = 0.35 * p
+        Lp = 0.35 * p  # the arrows' lengths in lbar (they scale), heads in pixels
+        h = 0.05 * g
         ax = [tip[0], tip[0] - Lp * ca]
         ay = [tip[1], tip[1] + Lp * sa]
         self._line(ax, ay, alpha, 2.5, (210, 30, 30))
-        hx = [ax[1] + 0.05 * (ca - 0.5 * sa), ax[1], ax[1] + 0.05 * (ca + 0.5 * sa)]
-        hy = [ay[1] + 0.05 * (-sa - 0.5 * ca), ay[1], ay[1] + 0.05 * (-sa + 0.5 * ca)]
+        hx = [ax[1] + h * (ca - 0.5 * sa), ax[1], ax[1] + h * (ca + 0.5 * sa)]
+        hy = [ay[1] + h * (-sa - 0.5 * ca), ay[1], ay[1] + h * (-sa + 0.5 * ca)]
         self._line(hx, hy, alpha, 2.5, (210, 30, 30))
         # configurational force at the exit, outward along the sleeve axis
         if y_state is not None:
@@ -216,9 +298,9 @@ class Renderer:
         fc = 0.5 * m_exit * m_exit / cfg.k_hat
         if fc > 1e-4:
             Lf = min(4.0 * fc, 0.8)
-            self._line([0.0, Lf], [-0.07, -0.07], alpha, 2.5, (20, 160, 60))
-            self._line([Lf - 0.04, Lf, Lf - 0.04], [-0.05, -0.07, -0.09], alpha, 2.5,
-                       (20, 160, 60))
+            self._line([0.0, Lf], [-0.07 * g, -0.07 * g], alpha, 2.5, (20, 160, 60))
+            self._line([Lf - 0.04 * g, Lf, Lf - 0.04 * g], [-0.05 * g, -0.07 * g, -0.09 * g],
+                       alpha, 2.5, (20, 160, 60))
         # load bar (top left): p / p_max
         frac = min(max(p / max(float(consts_row[kernels.C_P_MAX]), 1e-9), 0.0), 1.0)
         img[8:16, 8:8 + int(150 * frac)] = (210, 30, 30)
@@ -226,6 +308,10 @@ class Renderer:
         return img.copy()
 
     def show(self, frame):
+        """Show ``frame`` in a matplotlib window (human mode); ``RuntimeError`` under a
+        non-interactive backend (no display), checked at the first frame."""
+        if self._fig is None:
+            _check_interactive_backend()
         import matplotlib.pyplot as plt
 
         if self._fig is None:
