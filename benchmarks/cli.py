@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import argparse
 
-from benchmarks.common import (QUICK_BUSY_INTERVAL_S, QUICK_LIMIT_S, SECTIONS, json_default,
-                               rss_mb)
+from benchmarks.common import (FULL_BUSY_INTERVAL_S, QUICK_BUSY_INTERVAL_S, QUICK_LIMIT_S,
+                               SECTIONS, json_default, rss_mb)
 from benchmarks.report import print_all, write_outputs
 from benchmarks.targets import model_error_rows, targets_table
 
@@ -77,7 +77,8 @@ def add_bench_parser(subparsers) -> None:
         metavar="DIR",
         default=None,
         help="write bench.json, model_errors.json, benchmarks.md and figures/ into DIR "
-        "(created if missing; checked before the run; written atomically at the end)",
+        "(created if missing; DIR and those paths checked before any measurement; the files "
+        "renamed into place together at the end: a failure leaves DIR as it was)",
     )
     p.add_argument(
         "--write-docs",
@@ -169,10 +170,11 @@ def _section_model(quick, say, speed_error=None):
         ref = bm.reference_tip()
         out["reference"] = "benchmarks.model.reference_tip()"
         out["reference_wall_s"] = time.perf_counter() - t0
-    reps = 2 if quick else 5
     modes = (sim.DEFAULT_MODES_ENV,) if quick else sorted({sim.DEFAULT_MODES_ENV, 3, 4, 6})
     say("[model] one rod, standard scene")
-    out["single"] = [bm.bench_single(ref, N, reps=reps) for N in modes]
+    # the N timed together: interleaved rounds of windows of tens of ms (benchmarks.model)
+    out["single"] = bm.bench_single_many(
+        ref, modes, rounds=bm.QUICK_TIMING_ROUNDS if quick else bm.TIMING_ROUNDS)
     say("[model] batched, 256 rods")
     out["batch"] = bm.bench_batch(reps=2 if quick else 3)
     out["batch_1_thread"] = bm.bench_batch(reps=2 if quick else 3, threads=1)
@@ -254,7 +256,7 @@ print(json.dumps(dict(layer=numba.threading_layer(), two=r2["rod_steps_per_s"],
 """
 
 
-def _busy_cores(interval=0.5):
+def _busy_cores(interval=FULL_BUSY_INTERVAL_S):
     """Cores kept busy by other processes just now (``/proc/stat`` over ``interval`` s), or
     None where unavailable: the contention a measurement meets."""
     import time
@@ -284,9 +286,11 @@ def _section_threading(quick, say):
 
     rounds = 1 if quick else 3
     reps = 1 if quick else 3
+    interval = QUICK_BUSY_INTERVAL_S if quick else FULL_BUSY_INTERVAL_S
     out = {
         "variants": [],
         "rounds": rounds,
+        "busy_interval_s": interval,
         "note": "256 rods, N = 3, the standard scene's 400 "
         "steps, step_batch called once per env step; fresh processes; best of the rounds",
     }
@@ -306,7 +310,7 @@ def _section_threading(quick, say):
             env.update(v["env"])
             say(f"[threading] {v['label']} (round {rnd + 1}/{rounds})")
             load = os.getloadavg()[0]
-            busy = _busy_cores(QUICK_BUSY_INTERVAL_S if quick else 0.5)
+            busy = _busy_cores(interval)
             res = subprocess.run(
                 [sys.executable, "-c", _THREAD_PROBE, str(reps)],
                 env=env,
@@ -338,10 +342,16 @@ def run_bench(args: argparse.Namespace) -> int:
 
     from benchmarks.speed_error import machine_info
 
+    # every output path checked before any measurement; from here on ``out`` (``~``
+    # expanded) is the folder written, the one that was checked
+    out = None
     if args.out is not None:
         from dynamics.cli_io import check_output_dir
 
-        check_output_dir("out", args.out)
+        out = check_output_dir("--out", args.out)
+    from benchmarks.report import check_outputs
+
+    check_outputs(out, args.write_docs)
     sections = list(args.only) if args.only else list(SECTIONS)
     sections = [s for s in SECTIONS if s in sections]
     say = _say(False)
@@ -389,8 +399,8 @@ def run_bench(args: argparse.Namespace) -> int:
         print(dumps(res, default=json_default))
     else:
         print_all(res)
-    if args.out or args.write_docs:
-        write_outputs(res, args.out, args.write_docs)
+    if out is not None or args.write_docs:
+        write_outputs(res, out, args.write_docs)
     sys.stdout.flush()
     return 0
 

@@ -7,8 +7,23 @@ SECTIONS = ("oracle", "model", "speed_error", "peers", "envs", "threading")
 #: The issue 6 limit on ``--quick`` [s].
 QUICK_LIMIT_S = 120.0
 #: Seconds over which ``--quick`` samples the cores that other processes keep busy before a
-#: measurement (``/proc/stat``); full runs take 0.5 s.
+#: measurement (``/proc/stat``); full runs take :data:`FULL_BUSY_INTERVAL_S`. The threading
+#: section records the one used (``busy_interval_s``) and the page states it.
 QUICK_BUSY_INTERVAL_S = 0.2
+#: The same for full runs [s].
+FULL_BUSY_INTERVAL_S = 0.5
+
+
+#: The common basis of cost [T0]: the default env step. A scene row's ``us_per_step`` is per
+#: step of its own ``dt``; ``us_per_005_T0`` (:func:`us_per_005_t0`) is per 0.05 T0 of
+#: simulated time, the figure that compares rows of different ``dt``.
+COST_DT = 0.05
+
+
+def us_per_005_t0(us_per_step: float, dt: float) -> float:
+    """Microseconds per :data:`COST_DT` of simulated time of a run that took ``us_per_step``
+    per step of ``dt`` [T0]: ``us_per_step * 0.05 / dt``."""
+    return us_per_step * COST_DT / dt
 
 
 def fmt_rate(x) -> str:

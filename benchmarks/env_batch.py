@@ -30,13 +30,12 @@ of two versions of the env in one session.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 
 import numpy as np
 
-from benchmarks.common import QUICK_BUSY_INTERVAL_S
+from benchmarks.common import FULL_BUSY_INTERVAL_S, QUICK_BUSY_INTERVAL_S
 
 __all__ = ["BATCHES", "QUICK_BATCHES", "MODELS", "RANDOM_WARMUP_STEPS",
            "QUICK_RANDOM_WARMUP_STEPS", "matmul_peak", "cartpole_rate",
@@ -164,7 +163,7 @@ def python_overhead_us(model: str, B: int, rounds: int = 5, n: int = 300) -> flo
     return best * 1e6
 
 
-def _busy_cores(interval=0.5):
+def _busy_cores(interval=FULL_BUSY_INTERVAL_S):
     from benchmarks.cli import _busy_cores as busy
 
     return busy(interval)
@@ -176,7 +175,7 @@ def bench(quick: bool = False, models=MODELS, batches=None) -> dict:
 
     batches = batches or (QUICK_BATCHES if quick else BATCHES)
     target = 0.1 if quick else 0.4
-    interval = QUICK_BUSY_INTERVAL_S if quick else 0.5
+    interval = QUICK_BUSY_INTERVAL_S if quick else FULL_BUSY_INTERVAL_S
     warmup = QUICK_RANDOM_WARMUP_STEPS if quick else RANDOM_WARMUP_STEPS
     out = dict(env=ENV, threads=numba.get_num_threads(), load_average_start=os.getloadavg()[0],
                random_warmup_steps=warmup,
@@ -252,6 +251,8 @@ def main(argv=None) -> int:
     ap.add_argument("--overhead", action="store_true",
                     help="only the Python per vector step (kernel replaced by a no-op)")
     args = ap.parse_args(argv)
+    from dynamics.jsonio import dumps
+
     models = tuple(args.models.split(","))
     bad = [m for m in models if m not in MODELS]
     if bad:
@@ -259,7 +260,7 @@ def main(argv=None) -> int:
     if args.overhead:
         res = overhead_table(models, args.batches or BATCHES)
         if args.json:
-            print(json.dumps(res, indent=1))
+            print(dumps(res, indent=1))
         else:
             print(f"Python per vector step [us], {res['env']}, best of {res['rounds']} runs of "
                   f"{res['n']} steps; load average {res['load_average_start']:.2f} -> "
@@ -269,7 +270,7 @@ def main(argv=None) -> int:
         return 0
     res = bench(quick=args.quick, models=models, batches=args.batches)
     if args.json:
-        print(json.dumps(res, indent=1))
+        print(dumps(res, indent=1))
     else:
         print_report(res)
     return 0

@@ -12,7 +12,6 @@ are noisy: compare the ratios within one run.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numba
@@ -20,6 +19,7 @@ import numpy as np
 
 from dynamics.model import RodModel
 from envs import _kernels as kernels
+from envs.arguments import MODELS
 
 __all__ = ["bench", "main"]
 
@@ -144,14 +144,24 @@ def bench(ids=None, models=("quasistatic", "modal"), n_single=None, n_batch=None
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.env_speed",
+                                 description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--models", default="quasistatic,modal")
+    ap.add_argument("--models", default="quasistatic,modal",
+                    help=f"comma-separated, from {', '.join(MODELS)}")
     args = ap.parse_args(argv)
-    rows = bench(models=tuple(args.models.split(",")), quick=args.quick)
+    models = tuple(args.models.split(","))
+    bad = [m for m in models if m not in MODELS]
+    if bad:
+        ap.error(f"--models = {args.models!r} is not allowed; allowed: comma-separated names "
+                 f"from {', '.join(MODELS)}")
+    rows = bench(models=models, quick=args.quick)
     if args.json:
-        print(json.dumps(rows, indent=1))
+        from benchmarks.common import json_default
+        from dynamics.jsonio import dumps
+
+        print(dumps(rows, indent=1, default=json_default))
         return 0
     for r in rows:
         if "render_ms_per_frame_400x400" in r:

@@ -61,10 +61,15 @@ def rollout(kwargs: dict, actions, seed: int = 7):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=11)
-    ap.add_argument("--scenes", type=int, default=12)
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.fresh_env_scenes",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=11, help="a non-negative integer")
+    ap.add_argument("--scenes", type=int, default=12, help="scenes to draw, >= 1")
     args = ap.parse_args(argv)
+    if args.seed < 0:
+        ap.error(f"--seed = {args.seed} is not allowed; allowed: a non-negative integer")
+    if args.scenes < 1:
+        ap.error(f"--scenes = {args.scenes} is not allowed; allowed: an integer >= 1")
     from benchmarks.error_proportionality import position_gap
 
     rng = np.random.default_rng(args.seed)

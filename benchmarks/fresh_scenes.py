@@ -24,7 +24,6 @@ ring with amplitudes ~1e-3 and must be resolved at tol 1e-7: minutes per scene).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 
@@ -103,17 +102,34 @@ def audit_scene(scene: dict) -> dict:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--per-kind", type=int, default=6)
-    ap.add_argument("--kinds", default=",".join(KINDS))
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.fresh_scenes",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=3, help="a non-negative integer")
+    ap.add_argument("--per-kind", type=int, default=6, help="scenes per kind, >= 1")
+    ap.add_argument("--kinds", default=",".join(KINDS),
+                    help=f"comma-separated, from {', '.join(KINDS)}")
     ap.add_argument("--json", default=None, help="write the rows to this file")
     args = ap.parse_args(argv)
+    if args.seed < 0:
+        ap.error(f"--seed = {args.seed} is not allowed; allowed: a non-negative integer")
+    if args.per_kind < 1:
+        ap.error(f"--per-kind = {args.per_kind} is not allowed; allowed: an integer >= 1")
+    kinds = args.kinds.split(",")
+    if not all(k in KINDS for k in kinds):
+        ap.error(f"--kinds = {args.kinds!r} is not allowed; allowed: comma-separated names "
+                 f"from {', '.join(KINDS)}")
+    if args.json is not None:
+        from dynamics.cli_io import check_output_file
+
+        try:
+            check_output_file("--json", args.json)
+        except ValueError as exc:
+            ap.error(str(exc))
     from dynamics.simulation import DEFAULT_TOL
 
     rng = np.random.default_rng(args.seed)
     rows = []
-    for kind in args.kinds.split(","):
+    for kind in kinds:
         for _ in range(args.per_kind):
             r = dict(audit_scene(draw_scene(kind, rng)), kind=kind)
             rows.append(r)
@@ -131,8 +147,10 @@ def main(argv=None):
           f"{sum(r['status'] == r['status_converged'] for r in rows)}; largest error "
           f"{worst['error']:.2e} ({worst['kind']})")
     if args.json:
+        from dynamics.jsonio import dumps
+
         with open(args.json, "w") as f:
-            json.dump(rows, f, indent=1)
+            f.write(dumps(rows, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -7,19 +7,21 @@ Scenes (``q = 0.3, alpha = 20 deg, lhat = 0.5``, damping ``c = 0.05``, env step 
 - standard: ``p`` ramped 0 -> 0.9 over 20 T0 (400 env steps);
 - hard: the same ramp over 5 T0, first 5 T0 (the outside part ends short and rings).
 
-Figures: the env integrator's tip error against the converged model (N = 16, substeps of
+Figures: the env integrator's tip error (the largest distance between its tip and the
+converged one, :func:`tip_error`) against the converged model (N = 16, substeps of
 ``5e-4 L^2``), its speed for one rod (steps per second of :func:`dynamics.integrators.rollout`,
 the kernel loop without Python in between) and batched (256 rods, ``step_batch`` called once
 per env step from Python, 2 threads), and a plain ``scipy.integrate.solve_ivp`` on the same
 equations (:func:`dynamics.model.acceleration`) at equal or better error. Timings on a shared
-machine are noisy: compare the figures of one run with each other (the ratios), and take the
-best of a few repetitions.
+machine are noisy: compare the figures of one run with each other (the ratios). The one-rod
+figures are timed in windows of at least :data:`TIMING_WINDOW_S` (a rollout repeated), the
+configurations of a table interleaved over rounds, the best round kept
+(:func:`interleaved_best`), so that a disturbance of a few ms cannot reorder them.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 
@@ -29,8 +31,9 @@ from dynamics import integrators as ig
 from dynamics import model as m
 from dynamics import simulation as sim
 
-__all__ = ["standard_controls", "reference_tip", "env_run", "bench_single", "bench_batch",
-           "bench_solve_ivp", "bench_hard_scene", "run_all", "main"]
+__all__ = ["standard_controls", "reference_tip", "tip_error", "interleaved_best", "env_run",
+           "bench_single", "bench_single_many", "bench_batch", "bench_solve_ivp",
+           "bench_hard_scene", "run_all", "main"]
 
 Q, ALPHA, LHAT, DAMPING, DT = 0.3, math.radians(20.0), 0.5, 0.05, 0.05
 #: the issue's accuracy bound on the tip [lbar] for the speed figures
@@ -64,8 +67,25 @@ def _tips(model, states):
     return out
 
 
-def env_run(n_modes, controls, reps=3, **settings):
-    """One rod through ``controls`` with :func:`rollout`: (tips, best wall [s], info)."""
+#: The shortest timed window of one configuration [s]: a rollout of the standard scene is
+#: 1.5-3 ms, so one is repeated inside a window of tens of ms; a disturbance of a few ms then
+#: moves a window by a few percent, and the best of the interleaved rounds discards it.
+TIMING_WINDOW_S = 0.03
+#: Rounds of the interleaved timing (each configuration once per round, the order rotated).
+TIMING_ROUNDS = 5
+QUICK_TIMING_ROUNDS = 3
+
+
+def tip_error(tips, ref) -> float:
+    """The largest distance between the tips ``(n, 2)`` and the reference's [lbar] (the page's
+    *tip error*; ``speed_error``'s measure)."""
+    d = np.asarray(tips) - np.asarray(ref)
+    return float(np.hypot(d[:, 0], d[:, 1]).max())
+
+
+def _prepared_run(n_modes, controls, **settings):
+    """One rod through ``controls`` with :func:`rollout`, compiled and set up: a callable
+    that runs it once and returns ``(tips, info)``."""
     model = m.make_model(n_modes, **settings)
     params = m.make_params(Q, LHAT, DAMPING)
     work = m.make_work(model)
@@ -73,28 +93,85 @@ def env_run(n_modes, controls, reps=3, **settings):
     n2 = m.state_size(n_modes)
     states = np.zeros((K + 1, n2))
     info = np.zeros(3)
-    best = math.inf
     ig.rollout(np.zeros(n2), controls[:2], params, DT, model, work, states[:3], info)  # compile
-    for _ in range(reps):
+
+    def run(want_tips=False):
         y = np.zeros(n2)
-        t0 = time.perf_counter()
         st, k = ig.rollout(y, controls, params, DT, model, work, states, info)
-        best = min(best, time.perf_counter() - t0)
         if st != 0 or k != K:
             raise RuntimeError(f"standard scene stopped: {ig.STATUS_MESSAGES[st]}")
-    return _tips(model, states), best, {"substeps_per_step": info[1] / K,
-                                        "newton_per_step": info[2] / K}
+        if want_tips:
+            return _tips(model, states), {"substeps_per_step": info[1] / K,
+                                          "newton_per_step": info[2] / K}
+        return None
+
+    return run
 
 
-def bench_single(ref, n_modes=None, reps=5, **settings):
-    """Speed and tip error of one rod on the standard scene."""
-    n_modes = n_modes or sim.DEFAULT_MODES_ENV
+def interleaved_best(runs, rounds=TIMING_ROUNDS, window_s=TIMING_WINDOW_S,
+                     clock=time.perf_counter):
+    """Best time of one call of each of ``runs`` (callables) [s]: each is called repeatedly
+    inside a window of at least ``window_s`` (the count calibrated first), the configurations
+    interleaved, in ``rounds`` rounds (the order rotated and reversed from round to round),
+    the best window of each kept. A disturbance of the machine (a few ms) inflates only the
+    windows it falls in, and every configuration has other rounds. Returns ``(best, calls per
+    window)``."""
+    counts = []
+    for run in runs:  # calibration: calls in ~window_s / 4, at least one
+        n = 0
+        t0 = clock()
+        while True:
+            run()
+            n += 1
+            el = clock() - t0
+            if el >= 0.25 * window_s:
+                break
+        counts.append(max(1, math.ceil(window_s / (el / n))))
+    best = [math.inf] * len(runs)
+    idx = list(range(len(runs)))
+    for rnd in range(rounds):
+        k = rnd % len(idx)
+        order = idx[k:] + idx[:k]
+        if rnd % 2:
+            order.reverse()
+        for i in order:
+            run, n = runs[i], counts[i]
+            t0 = clock()
+            for _ in range(n):
+                run()
+            best[i] = min(best[i], (clock() - t0) / n)
+    return best, counts
+
+
+def env_run(n_modes, controls, reps=3, **settings):
+    """One rod through ``controls`` with :func:`rollout`: (tips, best wall of one rollout [s],
+    info), timed with :func:`interleaved_best` (``reps`` rounds)."""
+    run = _prepared_run(n_modes, controls, **settings)
+    tips, info = run(want_tips=True)
+    (best,), _ = interleaved_best([run], rounds=max(1, reps))
+    return tips, best, info
+
+
+def bench_single_many(ref, modes, rounds=TIMING_ROUNDS, window_s=TIMING_WINDOW_S, **settings):
+    """:func:`bench_single` for each N of ``modes``, timed together: interleaved rounds of
+    windows of at least ``window_s`` (:func:`interleaved_best`), so that the rows of one call
+    compare with each other."""
     ctl = standard_controls()
-    tips, wall, info = env_run(n_modes, ctl, reps=reps, **settings)
-    err = float(np.abs(tips - ref).max())
     K = ctl.shape[0]
-    return {"n_modes": n_modes, "tip_error": err, "us_per_step": wall / K * 1e6,
-            "steps_per_s": K / wall, **info}
+    runs = [_prepared_run(N, ctl, **settings) for N in modes]
+    first = [r(want_tips=True) for r in runs]
+    best, counts = interleaved_best(runs, rounds=rounds, window_s=window_s)
+    return [{"n_modes": N, "tip_error": tip_error(tips, ref), "us_per_step": wall / K * 1e6,
+             "steps_per_s": K / wall, **info, "timing": {"rounds": rounds,
+                                                         "rollouts_per_window": c}}
+            for N, (tips, info), wall, c in zip(modes, first, best, counts)]
+
+
+def bench_single(ref, n_modes=None, reps=TIMING_ROUNDS, **settings):
+    """Speed and tip error (largest distance, :func:`tip_error`) of one rod on the standard
+    scene; ``reps`` rounds of :func:`interleaved_best`."""
+    n_modes = n_modes or sim.DEFAULT_MODES_ENV
+    return bench_single_many(ref, (n_modes,), rounds=reps, **settings)[0]
 
 
 def bench_batch(n_modes=None, batch=256, threads=2, reps=3, **settings):
@@ -178,7 +255,7 @@ def bench_solve_ivp(ref, target_error, n_modes=None, methods=("RK45", "DOP853", 
                 rows.append({"method": method, "rtol": rtol, "tip_error": None, "wall_s": wall,
                              "over_budget": False, "message": sol.message})
                 continue
-            err = float(np.abs(_tips(model, sol.y.T) - ref).max())
+            err = tip_error(_tips(model, sol.y.T), ref)
             rows.append({"method": method, "rtol": rtol, "tip_error": err, "wall_s": wall,
                          "over_budget": False, "nfev": int(sol.nfev)})
             if err <= target_error:
@@ -188,35 +265,41 @@ def bench_solve_ivp(ref, target_error, n_modes=None, methods=("RK45", "DOP853", 
     return {"n_modes": n_modes, "target_error": target_error, "runs": rows, "best": best}
 
 
-def bench_hard_scene(n_modes_list=(3, 4, 6), sigmas=(0.3, 0.1, 0.03), reps=3):
+def bench_hard_scene(n_modes_list=(3, 4, 6), sigmas=(0.3, 0.1, 0.03), reps=TIMING_ROUNDS,
+                     window_s=TIMING_WINDOW_S):
     """The fast ramp (5 T0), first 5 T0: the defaults' error, and the cheapest (N, sigma)
-    reaching a tip error of 1e-3."""
+    reaching a tip error (largest distance, :func:`tip_error`) of 1e-3. The configurations
+    are timed together: ``reps`` interleaved rounds of windows of at least ``window_s``
+    (:func:`interleaved_best`), so that a disturbance of a few ms cannot reorder them."""
     ref = reference_tip(ramp_time=5.0, t_end=5.0)
     ctl = standard_controls(ramp_time=5.0, t_end=5.0)
     K = ctl.shape[0]
+    cfgs = [(N, s) for N in n_modes_list for s in sigmas]
+    runs = [_prepared_run(N, ctl, substep_scale=s) for N, s in cfgs]
+    first = [r(want_tips=True) for r in runs]
+    best, counts = interleaved_best(runs, rounds=reps, window_s=window_s)
     rows = []
-    for N in n_modes_list:
-        for s in sigmas:
-            tips, wall, info = env_run(N, ctl, reps=reps, substep_scale=s)
-            rows.append({"n_modes": N, "substep_scale": s,
-                         "tip_error": float(np.abs(tips - ref).max()),
-                         "us_per_step": wall / K * 1e6, **info})
+    for (N, s), (tips, info), wall, c in zip(cfgs, first, best, counts):
+        rows.append({"n_modes": N, "substep_scale": s, "tip_error": tip_error(tips, ref),
+                     "us_per_step": wall / K * 1e6, **info,
+                     "timing": {"rounds": reps, "rollouts_per_window": c}})
     default = [r for r in rows if r["n_modes"] == sim.DEFAULT_MODES_ENV
                and r["substep_scale"] == m.DEFAULT_SETTINGS["substep_scale"]]
     ok = [r for r in rows if r["tip_error"] <= 1e-3]
     return {"runs": rows, "default": default[0] if default else None,
-            "cheapest_1e-3": min(ok, key=lambda r: r["us_per_step"]) if ok else None}
+            "cheapest_1e-3": min(ok, key=lambda r: r["us_per_step"]) if ok else None,
+            "timing": {"rounds": reps, "window_s": window_s}}
 
 
 def run_all(quick=False):
     """Every figure of the issue, in one run (``quick``: fewer repetitions and no hard-scene
     sweep)."""
-    reps = 2 if quick else 5
     t0 = time.perf_counter()
     ref = reference_tip()
     out = {"reference_wall_s": time.perf_counter() - t0}
     modes = (sim.DEFAULT_MODES_ENV,) if quick else sorted({sim.DEFAULT_MODES_ENV, 3, 4, 6})
-    out["single"] = [bench_single(ref, N, reps=reps) for N in modes]
+    out["single"] = bench_single_many(
+        ref, modes, rounds=QUICK_TIMING_ROUNDS if quick else TIMING_ROUNDS)
     out["batch"] = bench_batch(reps=2 if quick else 3)
     out["batch_1_thread"] = bench_batch(reps=2 if quick else 3, threads=1)
     default = next(r for r in out["single"] if r["n_modes"] == sim.DEFAULT_MODES_ENV)
@@ -290,7 +373,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     out = run_all(quick=args.quick)
     if args.json:
-        print(json.dumps(out))
+        from benchmarks.common import json_default
+        from dynamics.jsonio import dumps
+
+        print(dumps(out, default=json_default))
     else:
         _print(out)
     return 0

@@ -143,6 +143,25 @@ def _why(t, res) -> str:
     return ""
 
 
+def _flops_kernels(bt: dict) -> str:
+    """`` (the error-controlled step ...)`` for the kernels the flops rows were counted on."""
+    fl = [f for f in (bt.get("flops") or {}).values() if f.get("flops") is not None]
+    kinds = sorted({f.get("kernel") for f in fl if f.get("kernel")})
+    if not kinds:
+        return ""
+    parts = []
+    for k in kinds:
+        tols = sorted({f["time_tol"] for f in fl if f.get("kernel") == k})
+        if k == "error-controlled":
+            parts.append(
+                f"the error-controlled step at time_tol {', '.join(f'{t:g}' for t in tols)}: "
+                "two Newton matrices per Jacobian, two total energies per tried substep pair"
+            )
+        else:
+            parts.append("the fixed substeps")
+    return " (" + "; ".join(parts) + ")"
+
+
 def markdown(res: dict, figs: dict) -> str:
     """``docs/benchmarks.md`` from the results of one run."""
     import datetime
@@ -175,9 +194,13 @@ def markdown(res: dict, figs: dict) -> str:
     w(
         "Units: lengths in `lbar`, time in `T0 = lbar^2 sqrt(gamma/B)`, loads `p = P/(k lbar)`, "
         "energies in `B/lbar`; *tip error* is the largest distance between the tip and the "
-        "converged reference's over the scene [lbar]; *cost* is microseconds per env step of "
-        "0.05 T0 of the compiled loop for one rod (an env adds its Python overhead, section "
-        "Environments)."
+        "converged reference's over the scene [lbar] (every table of this page, the model "
+        "section's included); *cost* is microseconds of the compiled loop for one rod per "
+        "0.05 T0 of simulated time, the default env step (an env adds its Python overhead, "
+        "section Environments). A run at another env step `dt` takes `dt / 0.05` times as "
+        "many or as few steps: the scene tables give its microseconds per step of its own "
+        "`dt` (*us/step*) and, to compare, per 0.05 T0 (*us/0.05 T0*); the error-cost "
+        "figure plots the latter."
     )
     w("")
     # ---------------------------------------------------------------- targets
@@ -234,13 +257,19 @@ def markdown(res: dict, figs: dict) -> str:
     # ---------------------------------------------------------------- threading
     th = res.get("threading")
     if th:
+        from benchmarks.common import FULL_BUSY_INTERVAL_S, QUICK_BUSY_INTERVAL_S
+
+        # the interval the run sampled (recorded since 2026-12; before, quick 0.2 s, full 0.5)
+        interval = th.get("busy_interval_s") or (
+            QUICK_BUSY_INTERVAL_S if res["quick"] else FULL_BUSY_INTERVAL_S
+        )
         w("## Threading: numba's layer and OpenMP's wait policy")
         w("")
         w(
             "256 rods, N = 3, the standard scene's 400 steps, `step_batch` called once per env "
             f"step, each setting in a fresh process; rod-steps per second in {th['rounds']} "
             "round(s), the settings interleaved; *cores busy* is the CPU use of other processes "
-            "over the half second before each measurement (2 = both cores taken)."
+            f"over the {interval:g} s before each measurement (2 = both cores taken)."
         )
         w("")
         L += md_table(
@@ -298,7 +327,9 @@ def markdown(res: dict, figs: dict) -> str:
         w(
             "Standard scene = `slow_ramp`; one rod is the `rollout` kernel loop; batched is "
             "`step_batch` over 256 rods (tilts 19..21 deg) called once per env step from "
-            f"Python. Tip errors against {mod['reference']}."
+            f"Python. Tip errors (the largest tip distance, as everywhere on this page) against "
+            f"{mod['reference']}; one-rod times: the best of interleaved rounds of windows of "
+            "tens of ms (a rollout repeated)."
         )
         w("")
         L += md_table(
@@ -410,7 +441,9 @@ def markdown(res: dict, figs: dict) -> str:
                 "more the larger B; the flops are counted after the same warm-up); "
                 "the Python around the kernel per vector step (the env step with its compiled "
                 "step kernel replaced by a no-op, best of a few rounds); flops per rod-step "
-                "counted from the kernels' loops with the measured Newton and Jacobian counts "
+                "counted from the loops of the kernel the env runs"
+                + _flops_kernels(bt)
+                + " with the measured Newton sweeps, Jacobians, substeps and rejected pairs "
                 "(`benchmarks/flops.py`; the quasistatic step is not counted) and the "
                 "random-action rate's fraction of the measured "
                 f"peak, a numpy float64 matmul: {peak:.1f} GFLOP/s (n = {bt['peak']['n']}; "

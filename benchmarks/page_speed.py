@@ -3,7 +3,7 @@ for which scene, convergence, closed form) and on the peers (solve_ivp, PyElasti
 
 from __future__ import annotations
 
-from benchmarks.common import closed_form_cell, fmt_e, md_table
+from benchmarks.common import closed_form_cell, fmt_e, md_table, us_per_005_t0
 from benchmarks.targets import model_error_rows
 
 def scenes_section(res: dict, figs: dict, L: list) -> None:
@@ -56,7 +56,11 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
             "Errors (columns of the tables below): *tip* and *l_in* [lbar] against the "
             "converged reference; *energy* `max |E - E_ref| / max |E_ref|`; *drift* the closed "
             "form's `max |E(t) - E(0)| / |E(0)|` where the energy is conserved (step load: "
-            "constant load, no damping); *t_event* the error of the ejection time [T0]. *T0/s* "
+            "constant load, no damping); *t_event* the error of the ejection time [T0]. "
+            "*us/step* is the wall time of a run divided by its steps, each of the row's own "
+            "env step `dt` (the `dt` in its label: 0.05 T0 unless stated); *us/0.05 T0* the "
+            "same per 0.05 T0 of simulated time (`us/step * 0.05 / dt`), the cost on which "
+            "rows of different `dt` compare (the figure's axis). *T0/s* "
             "is simulated time per wall-clock second; *peak kB* the peak traced memory of a "
             "run (tracemalloc: the buffers of the run; the compiled kernels allocate nothing; "
             "process peak RSS "
@@ -86,7 +90,9 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
                 if r["scene"] != name:
                     continue
                 e = r["errors"]
-                cost = (">" if r["over_budget"] else "") + f"{r['us_per_step']:,.1f}"
+                over = ">" if r["over_budget"] else ""
+                cost = over + f"{r['us_per_step']:,.1f}"
+                cost_005 = over + f"{us_per_005_t0(r['us_per_step'], r['dt']):,.1f}"
                 trs.append(
                     (
                         r["label"],
@@ -96,6 +102,7 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
                         fmt_e(e["energy_drift"]),
                         fmt_e(e["event_time"]),
                         cost,
+                        cost_005,
                         f"{r['sim_time_per_s']:,.0f}",
                         "-" if r["peak_bytes"] is None else f"{r['peak_bytes'] / 1024:.0f}",
                         f"{r['substeps_per_step']:.1f}",
@@ -110,6 +117,7 @@ def scenes_section(res: dict, figs: dict, L: list) -> None:
                     "drift",
                     "t_event",
                     "us/step",
+                    "us/0.05 T0",
                     "T0/s",
                     "peak kB",
                     "substeps/step",

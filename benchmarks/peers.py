@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import math
 import time
 
@@ -687,7 +686,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = run_all(quick=args.quick)
     if args.json:
-        print(json.dumps(out, default=float))
+        from benchmarks.common import json_default
+        from dynamics.jsonio import dumps
+
+        print(dumps(out, default=json_default))
     else:
         print_report(out)
     return 0

@@ -20,7 +20,6 @@ of ``calls`` calls. A figure on a shared machine is noisy; compare the two paths
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 
@@ -107,7 +106,9 @@ def main(argv=None) -> int:
                  "--calls >= 10, --repeats >= 1")
     res = measure(args.calls, args.repeats)
     if args.json:
-        print(json.dumps(res))
+        from dynamics.jsonio import dumps
+
+        print(dumps(res))
         return 0
     print(f"qs_step, us per call (least of {args.repeats} runs of {args.calls:,} calls; the "
           "last pattern per pair of calls)")

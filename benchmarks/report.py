@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from benchmarks.common import fmt_rate, json_default
+from benchmarks.common import fmt_rate, json_default, us_per_005_t0
 from benchmarks.targets import model_error_rows
 
 def print_all(res: dict) -> None:
@@ -81,43 +81,76 @@ def print_all(res: dict) -> None:
         )
 
 
-def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
-    """``bench.json``, ``model_errors.json``, ``benchmarks.md`` and the figures into
-    ``out_dir``; with ``write_docs`` also into the source tree (docs/, envs/data/)."""
-    import json
+#: The figures :func:`make_figures` can write (the ones with data in the run).
+FIGURE_NAMES = ("bench_error_cost.png", "bench_rates.png", "bench_cantilever.png")
+
+
+def output_targets(out_dir, write_docs: bool) -> list:
+    """``(option, md, figures folder, model_errors.json, bench.json or None, figures path
+    in the page)`` for ``out_dir`` (a path, ``~`` already expanded, or None) and the source
+    tree (``write_docs``)."""
     import pathlib
 
     targets = []
     if out_dir:
         d = pathlib.Path(out_dir)
         targets.append(
-            (
-                d / "benchmarks.md",
-                d / "figures",
-                d / "model_errors.json",
-                d / "bench.json",
-                "figures",
-            )
+            ("--out", d / "benchmarks.md", d / "figures", d / "model_errors.json",
+             d / "bench.json", "figures")
         )
     if write_docs:
         root = pathlib.Path(__file__).resolve().parents[1]
         targets.append(
-            (
-                root / "docs" / "benchmarks.md",
-                root / "docs" / "figures",
-                root / "envs" / "data" / "model_errors.json",
-                None,
-                "figures",
-            )
+            ("--write-docs", root / "docs" / "benchmarks.md", root / "docs" / "figures",
+             root / "envs" / "data" / "model_errors.json", None, "figures")
         )
+    return targets
+
+
+def check_outputs(out_dir, write_docs: bool) -> None:
+    """Before any measurement: every output path of :func:`write_outputs` is of the right
+    kind (the files absent or files, the figure folders absent or writable folders), else a
+    ``ValueError`` naming the option and the path (the command line prints one line)."""
+    import os
+
+    for opt, md, figs, table, raw, _ in output_targets(out_dir, write_docs):
+        what = f"--out = {str(out_dir)!r}" if opt == "--out" else "--write-docs"
+
+        def folder(p):
+            if os.path.lexists(p) and not p.is_dir():
+                raise ValueError(f"{what}: {str(p)!r} is a file; allowed: a folder there "
+                                 "(or nothing: it is created)")
+            if p.is_dir() and not os.access(p, os.W_OK | os.X_OK):
+                raise ValueError(f"{what}: {str(p)!r} is not writable")
+
+        def file(p):
+            if p.is_dir():
+                raise ValueError(f"{what}: {str(p)!r} is a folder; allowed: a file there "
+                                 "(or nothing: it is written)")
+
+        folder(figs)
+        folder(table.parent)
+        for f in (md, table, raw, *(figs / n for n in FIGURE_NAMES)):
+            if f is not None:
+                file(f)
+
+
+def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
+    """``bench.json``, ``model_errors.json``, ``benchmarks.md`` and the figures into
+    ``out_dir`` (a path with ``~`` already expanded: :func:`dynamics.cli_io.check_output_dir`'s
+    result); with ``write_docs`` also into the source tree (docs/, envs/data/). All files are
+    renamed into place together (:class:`dynamics.cli_io.OutputSet`): a failure leaves the
+    paths as they were and no temporary file."""
     import os
     import tempfile
 
     from dynamics.cli_io import OutputSet
+    from dynamics.jsonio import dumps
 
+    targets = output_targets(out_dir, write_docs)
     # every file of every target renamed into place together: a failure leaves none
     with OutputSet() as outs:
-        for md, figs, table, raw, rel in targets:
+        for _, md, figs, table, raw, rel in targets:
             outs.folder(figs)
             outs.folder(table.parent)
             tmp = outs.scratch(tempfile.mkdtemp(prefix=".bench_figures.", dir=figs))
@@ -129,10 +162,8 @@ def write_outputs(res: dict, out_dir, write_docs: bool) -> None:
             outs.temp(md).write_text(markdown(res, {k: f"{rel}/{v}" for k, v in names.items()}))
             if "speed_error" in res:
                 outs.temp(table).write_text(
-                    json.dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
+                    dumps(model_error_rows(res["speed_error"]), indent=1) + "\n")
             if raw is not None:
-                from dynamics.jsonio import dumps
-
                 outs.temp(raw).write_text(dumps(res, default=json_default))
 
 
@@ -166,6 +197,16 @@ def _family(row, se_plan=None):
     return "modal substeps"
 
 
+def figure_cost(row: dict, env_steps_005: float) -> float:
+    """The error-cost figure's cost of a scene row: microseconds per 0.05 T0 of simulated
+    time, whatever the row's ``dt`` (a ``dt = 0.1`` row takes half the steps of a
+    ``dt = 0.05`` one). Our models: ``us_per_step * 0.05 / dt``; a ``solve_ivp`` row: its wall
+    time over the scene's ``env_steps_005 = t_end / 0.05``."""
+    if row["model"] in ("quasistatic", "modal"):
+        return us_per_005_t0(row["us_per_step"], row["dt"])
+    return row["wall_s"] * 1e6 / env_steps_005
+
+
 def make_figures(res: dict, fig_dir) -> dict:
     """Small PNGs (matplotlib, Agg): error against cost per scene, the rates, the cantilever
     against PyElastica. Returns ``{key: file name}``."""
@@ -197,11 +238,7 @@ def make_figures(res: dict, fig_dir) -> dict:
                     continue
                 fam = _family(r)
                 st = _FAMILY_STYLE[fam]
-                cost = (
-                    r["us_per_step"]
-                    if r["model"] in ("quasistatic", "modal")
-                    else r["wall_s"] * 1e6 / K
-                )
+                cost = figure_cost(r, K)
                 ax.loglog(
                     cost,
                     max(e, 1e-9),
@@ -221,7 +258,7 @@ def make_figures(res: dict, fig_dir) -> dict:
                         textcoords="offset points",
                     )
             ax.set_title(name, fontsize=9)
-            ax.set_xlabel("cost [us per 0.05 T0 env step]", fontsize=8)
+            ax.set_xlabel("cost [us per 0.05 T0 simulated]", fontsize=8)
             ax.set_ylabel("max tip error [lbar]", fontsize=8)
             ax.tick_params(labelsize=7)
             ax.grid(True, which="major", alpha=0.3)

@@ -211,7 +211,10 @@ class Run:
     ``on_grid`` (n,) bool: the points on the regular grid ``k dt`` (an event point is not);
     ``event`` ("" or "ejected", "fully_inserted", "diverged", "solve_failed", "snapped") and
     ``event_time`` [T0] (nan if none); ``wall_s`` best wall time of the run [s] (a lower bound
-    if ``over_budget``); ``us_per_step`` per env step of 0.05 T0-equivalent output step;
+    if ``over_budget``); ``us_per_step`` microseconds per step of the run's own ``dt``
+    (``wall_s / steps``: a run at ``dt = 0.1`` takes half the steps of one at 0.05); the
+    property ``us_per_005_t0`` is the same cost per 0.05 T0 of simulated time (``us_per_step *
+    0.05 / dt``), the basis on which runs of different ``dt`` compare;
     ``sim_time_per_s`` simulated T0 per wall second; ``peak_bytes`` (tracemalloc; ``None`` if
     not measured); ``substeps_per_step``, ``newton_per_step`` (modal) or ``nfev`` (solve_ivp).
     """
@@ -243,6 +246,13 @@ class Run:
     success: bool
     status: int
     message: str
+
+    @property
+    def us_per_005_t0(self) -> float:
+        """Microseconds per 0.05 T0 of simulated time (:func:`benchmarks.common.us_per_005_t0`)."""
+        from benchmarks.common import us_per_005_t0
+
+        return us_per_005_t0(self.us_per_step, self.dt)
 
     def label(self) -> str:
         if self.model == "quasistatic":

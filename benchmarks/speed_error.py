@@ -57,7 +57,6 @@ Timings on a shared machine are noisy: compare figures of one run (ratios), best
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import time
@@ -66,6 +65,7 @@ from dataclasses import asdict
 import numba
 import numpy as np
 
+from benchmarks.common import json_default, us_per_005_t0
 from benchmarks.scenes import (  # noqa: F401  (re-exported: the scenes and runners)
     ENV_DT,
     REFERENCE_DT,
@@ -372,6 +372,7 @@ def _row(run: Run, err: dict) -> dict:
         "steps": run.steps,
         "wall_s": run.wall_s,
         "us_per_step": run.us_per_step,
+        "us_per_005_T0": run.us_per_005_t0,
         "sim_time_per_s": run.sim_time_per_s,
         "peak_bytes": run.peak_bytes,
         "substeps_per_step": run.substeps_per_step,
@@ -631,14 +632,18 @@ def print_report(out: dict) -> None:
         print(line)
         print(
             f"   {'model':48s} {'tip':>9s} {'l_in':>9s} {'energy':>9s} {'drift':>9s} "
-            f"{'t_event':>8s} {'us/step':>9s} {'T0/s':>9s} {'peak kB':>8s} {'sub/st':>6s}"
+            f"{'t_event':>8s} {'us/step':>9s} {'us/.05T0':>9s} {'T0/s':>9s} {'peak kB':>8s} "
+            f"{'sub/st':>6s}"
         )
         for r in out["rows"]:
             if r["scene"] != name:
                 continue
             e = r["errors"]
+            c005 = us_per_005_t0(r["us_per_step"], r["dt"])
             cost = (
-                f"{r['us_per_step']:9.1f}" if not r["over_budget"] else f">{r['us_per_step']:8.0f}"
+                f"{r['us_per_step']:9.1f} {c005:9.1f}"
+                if not r["over_budget"]
+                else f">{r['us_per_step']:8.0f} >{c005:8.0f}"
             )
             mem = "-" if r["peak_bytes"] is None else f"{r['peak_bytes'] / 1024:8.0f}"
             print(
@@ -684,7 +689,8 @@ def print_report(out: dict) -> None:
                 "   spatial error alone (reference substeps and tolerance): "
                 + ", ".join(f"N={N}: {_fmt(e)}" for N, e in rm)
             )
-    print(f"\n(speed_error wall time {out['wall_s']:.1f} s)")
+    print(f"\n(speed_error wall time {out['wall_s']:.1f} s; us/step: per step of the row's own "
+          "dt; us/.05T0: per 0.05 T0 of simulated time)")
 
 
 def main(argv=None) -> int:
@@ -695,9 +701,14 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--scenes", nargs="*", choices=list(SCENES), help="a subset of scenes")
     args = ap.parse_args(argv)
+    if args.scenes is not None and not args.scenes:
+        ap.error(f"--scenes with no scene is not allowed; allowed: one or more of "
+                 f"{', '.join(SCENES)} (or leave --scenes out: every scene)")
     out = run_all(quick=args.quick, scenes=args.scenes)
     if args.json:
-        print(json.dumps(out, default=float))
+        from dynamics.jsonio import dumps
+
+        print(dumps(out, default=json_default))
     else:
         print_report(out)
     return 0

@@ -16,7 +16,8 @@ def targets_table(res: dict) -> list:
         rows.append(
             {
                 "issue": 3,
-                "target": "standard scene, one rod: >= 50,000 steps/s at tip error <= 1e-3 lbar",
+                "target": "standard scene, one rod: >= 50,000 steps/s at tip error <= 1e-3 lbar "
+                "(largest tip distance)",
                 "measured": f"{d['steps_per_s']:,.0f} steps/s "
                 f"(N = {d['n_modes']}, tip error {d['tip_error']:.1e})",
                 "met": d["steps_per_s"] >= 5e4 and d["tip_error"] <= 1e-3,
@@ -57,20 +58,24 @@ def targets_table(res: dict) -> list:
         if "hard" in mod and mod["hard"].get("default"):
             h = mod["hard"]
             c = h.get("cheapest_1e-3")
+            d = h["default"]
+            if c is None:
+                cheapest = "none"
+            elif (c["n_modes"], c["substep_scale"]) == (d["n_modes"], d["substep_scale"]):
+                cheapest = (f"the defaults themselves (N = {c['n_modes']}, sigma = "
+                            f"{c['substep_scale']:g})")
+            else:
+                cheapest = (f"N = {c['n_modes']}, sigma = {c['substep_scale']:g}, "
+                            f"{c['us_per_step']:.1f} us/step")
             rows.append(
                 {
                     "issue": 3,
-                    "target": "hard scene: cost of 1e-3 lbar over the first 5 T0; "
-                    "the defaults' error",
+                    "target": "hard scene: cost of a tip error (largest distance) <= 1e-3 lbar "
+                    "over the first 5 T0; the defaults' error",
                     "measured": (
-                        f"defaults: {h['default']['tip_error']:.1e} lbar at "
-                        f"{h['default']['us_per_step']:.1f} us/step; cheapest at 1e-3: "
-                        + (
-                            "none"
-                            if c is None
-                            else f"N = {c['n_modes']}, sigma = "
-                            f"{c['substep_scale']:g}, {c['us_per_step']:.1f} us/step"
-                        )
+                        f"defaults (N = {d['n_modes']}, sigma = {d['substep_scale']:g}): "
+                        f"{d['tip_error']:.1e} lbar at {d['us_per_step']:.1f} us/step; "
+                        f"cheapest at 1e-3: {cheapest}"
                     ),
                     "met": None,
                 }

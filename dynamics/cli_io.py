@@ -8,7 +8,8 @@ Every ``rodsleeve`` command that writes files
 2. writes each file under a temporary name in the same folder and renames it into place
    only when every output of the command has been written (:class:`OutputSet`), so that a
    failure (an error, Ctrl-C, a full disk) leaves nothing behind: no partial file, no
-   half of a pair, no folder the command created.
+   half of a pair, no folder the command created, no temporary file. A rename that fails
+   part-way through the set rolls back the renames already done (:meth:`OutputSet.commit`).
 
 A bad path is a :class:`ValueError` naming the option, which the command line prints as one
 line (exit status 2). Imports nothing heavy.
@@ -148,10 +149,45 @@ class OutputSet:
         self._scratch = []
 
     def commit(self) -> list[pathlib.Path]:
-        """Rename every temporary file into place; return the final paths."""
-        for tmp, final in self._pending:
-            os.chmod(tmp, 0o666 & ~_umask())
-            os.replace(tmp, final)
+        """Rename every temporary file into place; return the final paths.
+
+        If a rename fails part-way (a final path that is a folder, a full disk, a permission
+        error), the files already renamed are rolled back: a final path that existed before
+        gets its previous content again (a hard link, or a copy where links are not
+        supported, kept beside it until the set is committed), one that did not is removed.
+        The remaining temporary files, the scratch folders and the folders this set created
+        (if empty) are removed, and the error is raised. So after a failed commit the output
+        paths hold what they held before the command and no temporary file is left; only
+        where a roll-back step itself fails (the disk gone) a backup may remain, named
+        ``.<name>.<random>.bak`` beside its file, or (no backup could be made of an existing
+        file) the new content stays in its place."""
+        done: list[tuple[pathlib.Path, pathlib.Path | None, bool]] = []
+        try:
+            for tmp, final in self._pending:
+                os.chmod(tmp, 0o666 & ~_umask())
+                existed = os.path.lexists(final)
+                backup = _backup(final)
+                try:
+                    os.replace(tmp, final)
+                except BaseException:
+                    if backup is not None:
+                        _quiet_unlink(backup)
+                    raise
+                done.append((final, backup, existed))
+        except BaseException:
+            for final, backup, existed in reversed(done):
+                try:
+                    if backup is not None:
+                        os.replace(backup, final)
+                    elif not existed:
+                        final.unlink()
+                except OSError:
+                    pass
+            self.discard()
+            raise
+        for final, backup, _ in done:
+            if backup is not None:
+                _quiet_unlink(backup)
             self.committed.append(final)
         self._pending = []
         self._made_dirs = []
@@ -179,10 +215,49 @@ class OutputSet:
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is None:
-            self.commit()
+            try:
+                self.commit()
+            finally:
+                # whatever a failed commit left (it cleans up itself; this is the backstop)
+                if self._pending or self._scratch:
+                    self.discard()
         else:
             self.discard()
         return False
+
+
+def _quiet_unlink(path: pathlib.Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
+
+
+def _backup(final: pathlib.Path) -> pathlib.Path | None:
+    """A backup of the existing file ``final`` beside it (a hard link, else a copy), so that a
+    failed :meth:`OutputSet.commit` can put it back; None if ``final`` is not a file."""
+    link = final.is_symlink()
+    if not (link or final.is_file()):
+        return None
+    fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".bak",
+                                dir=final.parent or ".")
+    os.close(fd)
+    bak = pathlib.Path(name)
+    try:
+        bak.unlink()
+        if link:  # the link itself, not its target, is what the rename replaces
+            os.symlink(os.readlink(final), bak)
+        else:
+            os.link(final, bak)
+    except OSError:
+        import shutil
+
+        try:
+            shutil.copy2(final, bak)
+        except OSError:
+            _quiet_unlink(bak)
+            return None
+    return bak
 
 
 def _umask() -> int:
