@@ -140,7 +140,7 @@ SWEEP_OPTIONS = {
     "eval_episodes": "--eval-episodes", "eval_seed": "--eval-seed",
     "eval_delays": "--eval-delays", "name": "--name", "backend": "--backend",
     "num_cpus": "--num-cpus", "cpus_per_trial": "--cpus-per-trial", "reps": "--reps",
-    "timesteps": "--timesteps", "n_envs": "--n-envs",
+    "timesteps": "--timesteps", "n_envs": "--n-envs", "address": "--address",
 }
 #: The options of ``rodsleeve optimize`` by :class:`training.optimize.OptimizeSpec` field.
 OPTIMIZE_OPTIONS = {
@@ -273,14 +273,12 @@ def add_experiment_parsers(subparsers) -> None:
 
 def run_sweep(args: argparse.Namespace) -> int:
     """Every argument is checked (naming its option) before the sweep folder is made."""
-    from dynamics.cli_io import check_output_dir
-
-    from .cli_training import _check_ints
+    from .cli_training import _check_ints, check_out_dir
     from .sweep import SweepSpec
     from .sweep import run_sweep as _run
 
     _check_ints(args, ("timesteps", "n_envs", "eval_freq"))
-    check_output_dir("--out", args.out)
+    check_out_dir("--out", args.out)
 
     overrides = {}
     if args.eval_freq is not None:

@@ -60,6 +60,30 @@ def _check_run_dir(name, path):
     return p
 
 
+def check_out_dir(name: str, path):
+    """``dynamics.cli_io.check_output_dir`` (``path`` a folder, or creatable as one), and a
+    probe that a folder can really be made where it would be (``/proc/x`` passes the
+    permission test as root, then fails): a ``ValueError`` naming the option ``name``. The
+    probe folder is removed at once; ``path`` itself is not created."""
+    import pathlib
+    import tempfile
+
+    from dynamics.cli_io import check_output_dir
+
+    p = check_output_dir(name, path)
+    base = p.absolute()
+    while not base.exists():
+        base = base.parent
+    try:
+        probe = tempfile.mkdtemp(prefix=".rodsleeve-probe-", dir=base)
+    except OSError as exc:
+        raise ValueError(f"{name} = {str(path)!r}: a folder cannot be made in {str(base)!r} "
+                         f"({exc.strerror or exc}); allowed: a path to a writable folder"
+                         ) from None
+    pathlib.Path(probe).rmdir()
+    return p
+
+
 def _guard(func):
     def wrapped(args):
         try:
@@ -177,18 +201,20 @@ def add_training_parsers(subparsers) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    from dynamics.cli_io import check_output_dir
-
     from .args import DEFAULT_RUN_NAME, TrainArgs
 
     _check_ints(args, ("timesteps", "seed", "n_envs", "eval_freq", "eval_episodes",
                        "checkpoint_freq"))
-    check_output_dir("--out", args.out)
+    check_out_dir("--out", args.out)
+    if args.run_name is not None and not args.run_name.strip():
+        raise ValueError(f"--run-name = {args.run_name!r} is not allowed; allowed: a "
+                         "non-empty name template (omit the option for the default "
+                         f"{DEFAULT_RUN_NAME!r})")
     if args.config is not None and not os.path.isfile(args.config):
         raise ValueError(f"--config = {args.config!r} is not a file; allowed: a YAML file")
     from .factory import run_name
 
-    run_name(args.run_name or DEFAULT_RUN_NAME, env_id=args.env, algo=args.algo, seed=args.seed,
+    run_name(DEFAULT_RUN_NAME if args.run_name is None else args.run_name, env_id=args.env, algo=args.algo, seed=args.seed,
              timesteps=args.timesteps or 0, n_envs=args.n_envs or 0, what="--run-name")
     from .train import train
 
@@ -201,7 +227,7 @@ def run_train(args: argparse.Namespace) -> int:
         out=args.out,
         config=args.config,
         model=args.model,
-        run_name=args.run_name or DEFAULT_RUN_NAME,
+        run_name=DEFAULT_RUN_NAME if args.run_name is None else args.run_name,
         eval_freq=args.eval_freq,
         eval_episodes=args.eval_episodes,
         checkpoint_freq=args.checkpoint_freq,
@@ -226,6 +252,12 @@ def run_train(args: argparse.Namespace) -> int:
 def run_evaluate(args: argparse.Namespace) -> int:
     _check_ints(args, ("episodes", "seed", "ramp_rates"))
     _check_run_dir("run_dir", args.run_dir)
+    models = _csv(args.models, "--models", _model_entry,
+                  f"comma-separated names from {', '.join(EVAL_MODELS)}")
+    delays = _csv(args.delays, "--delays", _delay_entry,
+                  "comma-separated integers in [0, 100] (action delays, control steps)")
+    noises = _csv(args.noises, "--noises", _noise_entry,
+                  "comma-separated numbers in [0, 1] (observation noise std, lbar)")
     from .evaluate import EVAL_SEED, evaluate_run
 
     rep = evaluate_run(
@@ -236,9 +268,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
         ramp_rates=args.ramp_rates,
         scene=args.scene,
         which=args.which,
-        models=_csv(args.models, str, "--models"),
-        delays=_csv(args.delays, int, "--delays"),
-        noises=_csv(args.noises, float, "--noises"),
+        models=models,
+        delays=delays,
+        noises=noises,
         progress=not args.no_progress,
         optimum=args.optimum,
     )
@@ -249,13 +281,51 @@ def run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _csv(text, kind, flag):
-    try:
-        return tuple(kind(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise ValueError(
-            f"{flag} {text!r} is not allowed; allowed: comma-separated values"
-        ) from None
+#: The names ``evaluate --models`` takes (``training.evaluate.evaluate_run``'s).
+EVAL_MODELS = ("default", "env-default", "quasistatic", "modal", "reference", "auto")
+
+
+def _model_entry(text):
+    if text not in EVAL_MODELS:
+        raise ValueError(text)
+    return text
+
+
+def _delay_entry(text):
+    val = int(text)  # "1.5", "x": ValueError
+    if not 0 <= val <= 100:
+        raise ValueError(text)
+    return val
+
+
+def _noise_entry(text):
+    import math
+
+    val = float(text)
+    if not (math.isfinite(val) and 0.0 <= val <= 1.0):
+        raise ValueError(text)
+    return val
+
+
+def _csv(text, flag, entry, allowed):
+    """The comma-separated values of option ``flag``, each through ``entry`` (a
+    ``ValueError`` for a bad one); an empty list or entry, or a bad value, is a
+    ``ValueError`` naming ``flag``, the entry and ``allowed``."""
+    parts = [x.strip() for x in str(text).split(",")]
+    if not any(parts):
+        raise ValueError(f"{flag} {text!r} is empty; allowed: {allowed}")
+    out = []
+    for x in parts:
+        if not x:
+            raise ValueError(f"{flag} {text!r} is not allowed (an empty entry); allowed: "
+                             f"{allowed}")
+        try:
+            out.append(entry(x))
+        except ValueError:
+            which = "" if len(parts) == 1 else f" (the entry {x!r})"
+            raise ValueError(f"{flag} {text!r} is not allowed{which}; allowed: {allowed}"
+                             ) from None
+    return tuple(out)
 
 
 def run_compare(args: argparse.Namespace) -> int:

@@ -38,6 +38,7 @@ from __future__ import annotations
 import ast
 import copy
 import inspect
+import math
 import pathlib
 from typing import Any
 
@@ -47,11 +48,13 @@ __all__ = [
     "ACTIVATIONS",
     "ALGOS",
     "CONFIG_DIR",
+    "HYPERPARAMETER_RANGES",
     "PROJECT_ENTRY",
     "SPECIAL_KEYS",
     "ZOO_KEYS",
     "algo_class",
     "check_env_id",
+    "check_hyperparameter",
     "load_config",
     "parse_policy_kwargs",
     "resolve_config",
@@ -106,6 +109,126 @@ _NN_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu", "ELU": "elu", "LeakyReLU": "l
 
 #: Activation names allowed in ``policy_kwargs.activation_fn``.
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+
+
+#: The allowed values of the SB3 algorithm arguments a config (or a ``--grid``) may set, from
+#: SB3's own asserts and the arguments' meaning (stable-baselines3 2.x ``PPO``, ``SAC``,
+#: ``TD3``): ``(kind, low, high, low_open, high_open)`` with kind ``int`` or ``real`` (a
+#: finite number), ``real|None`` (None: off), ``bool``. ``learning_rate`` and ``clip_range``
+#: may also be ``lin_<positive number>``; SAC's ``ent_coef`` also ``auto`` / ``auto_<x>``.
+#: Keys not listed (``train_freq``, buffer classes and their kwargs) are left to SB3.
+HYPERPARAMETER_RANGES = {
+    "learning_rate": ("real", 0.0, math.inf, True, True),
+    "n_steps": ("int", 1, math.inf, False, True),
+    "batch_size": ("int", 1, math.inf, False, True),
+    "n_epochs": ("int", 1, math.inf, False, True),
+    "gamma": ("real", 0.0, 1.0, True, False),
+    "gae_lambda": ("real", 0.0, 1.0, False, False),
+    "clip_range": ("real", 0.0, math.inf, True, True),
+    "clip_range_vf": ("real|None", 0.0, math.inf, True, True),
+    "ent_coef": ("real", 0.0, math.inf, False, True),
+    "vf_coef": ("real", 0.0, math.inf, False, True),
+    "max_grad_norm": ("real", 0.0, math.inf, True, True),
+    "target_kl": ("real|None", 0.0, math.inf, True, True),
+    "sde_sample_freq": ("int", -1, math.inf, False, True),
+    "stats_window_size": ("int", 1, math.inf, False, True),
+    "buffer_size": ("int", 1, math.inf, False, True),
+    "learning_starts": ("int", 0, math.inf, False, True),
+    "tau": ("real", 0.0, 1.0, True, False),
+    "gradient_steps": ("int", -1, math.inf, False, True),
+    "target_update_interval": ("int", 1, math.inf, False, True),
+    "policy_delay": ("int", 1, math.inf, False, True),
+    "target_policy_noise": ("real", 0.0, math.inf, False, True),
+    "target_noise_clip": ("real", 0.0, math.inf, False, True),
+    "target_entropy": ("real", -math.inf, math.inf, True, True),
+    "normalize_advantage": ("bool", None, None, False, False),
+    "use_sde": ("bool", None, None, False, False),
+    "use_sde_at_warmup": ("bool", None, None, False, False),
+    "optimize_memory_usage": ("bool", None, None, False, False),
+}
+_RANGE_NOTES = {
+    "gamma": " (the discount factor)",
+    "sde_sample_freq": " (-1: only at the start of each rollout)",
+    "gradient_steps": " (-1: as many as environment steps; 0 would never train)",
+    "n_steps": " (steps per env per update)",
+}
+
+
+def _range_text(key: str, algo: str = "ppo", low=None) -> str:
+    """The allowed values of the algorithm argument ``key`` as a message says them."""
+    kind, lo, hi, lo_open, hi_open = HYPERPARAMETER_RANGES[key]
+    lo = lo if low is None else low
+    if kind == "bool":
+        return "true or false"
+    if key == "gradient_steps":
+        return "-1 or a positive integer" + _RANGE_NOTES[key]
+    what = "an integer" if kind == "int" else "a finite number"
+    if lo == -math.inf and hi == math.inf:
+        text = what
+    elif hi == math.inf:
+        text = f"{what} {'>' if lo_open else '>='} {lo:g}"
+    else:
+        text = (f"{what} in {'(' if lo_open else '['}{lo:g}, {hi:g}"
+                f"{')' if hi_open else ']'}")
+    if kind == "real|None":
+        text += ", or null (off)"
+    if key in ("learning_rate", "clip_range"):
+        text += ", or 'lin_<positive number>' (linear decay to 0)"
+    if key == "ent_coef" and algo == "sac":
+        text += ", or 'auto' / 'auto_<positive number>' (learned)"
+    if key == "target_entropy":
+        text += ", or 'auto'"
+    if key == "batch_size" and low is not None:
+        text += " (SB3: advantage normalization needs a batch of more than 1)"
+    return text + _RANGE_NOTES.get(key, "")
+
+
+def check_hyperparameter(algo: str, key: str, value, what: str, low=None):
+    """``value`` of the algorithm argument ``key`` checked against
+    :data:`HYPERPARAMETER_RANGES` (an integral float of an integer key becomes an int), else
+    a ``ValueError`` ``"<what>; allowed: <range>"`` (``what``: e.g. ``"gamma = 1.5 is not
+    allowed"``). ``low``: a tighter lower bound (PPO's ``batch_size`` > 1). Keys without a
+    range come back as they are."""
+    if key not in HYPERPARAMETER_RANGES:
+        return value
+    kind, lo, hi, lo_open, hi_open = HYPERPARAMETER_RANGES[key]
+    lo = lo if low is None else low
+    bad = ValueError(f"{what}; allowed: {_range_text(key, algo, low)}")
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise bad
+        return value
+    if value is None and kind == "real|None":
+        return value
+    if isinstance(value, str):
+        text = value.strip()
+        ok = False
+        if key in ("learning_rate", "clip_range") or (key == "ent_coef" and algo == "sac"):
+            prefix = "lin_" if key != "ent_coef" else "auto_"
+            if key == "ent_coef" and text == "auto":
+                ok = True
+            elif text.startswith(prefix):
+                try:
+                    x = float(text[len(prefix):])
+                    ok = math.isfinite(x) and x > 0
+                except ValueError:
+                    ok = False
+        elif key == "target_entropy":
+            ok = text == "auto"
+        if not ok:
+            raise bad
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise bad
+    if kind == "int":
+        if not float(value).is_integer():
+            raise bad
+        value = int(value)
+    if (value < lo or (lo_open and value == lo)) or (value > hi or (hi_open and value == hi)):
+        raise bad
+    if key == "gradient_steps" and value == 0:
+        raise bad
+    return value
 
 
 def check_env_id(env_id: str) -> str:
@@ -164,8 +287,15 @@ def load_config(algo: str, path: str | pathlib.Path | None = None) -> dict:
     path = CONFIG_DIR / f"{algo}.yaml" if path is None else pathlib.Path(path)
     if not path.is_file():
         raise ValueError(f"config file {str(path)!r} does not exist")
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"config file {str(path)!r} is not valid YAML ({_yaml_error(exc)}); "
+                         "allowed: a YAML mapping of env ids to entries") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"config file {str(path)!r} is not UTF-8 text; allowed: a YAML "
+                         "file") from None
     if not isinstance(data, dict):
         raise ValueError(f"config file {str(path)!r} is not a mapping of env ids to entries")  # noqa: TRY004
     import envs
@@ -185,6 +315,14 @@ def load_config(algo: str, path: str | pathlib.Path | None = None) -> dict:
             f"env ids to project settings; allowed env ids: {list(envs.ENV_IDS)}"
         )
     return data
+
+
+def _yaml_error(exc: yaml.YAMLError) -> str:
+    """One line of a PyYAML error: the problem and where (``line 2, column 1``)."""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    mark = getattr(exc, "problem_mark", None)
+    where = "" if mark is None else f" at line {mark.line + 1}, column {mark.column + 1}"
+    return " ".join(f"{problem}{where}".split())
 
 
 def resolve_config(
@@ -311,6 +449,14 @@ def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
     for key in ("eval_freq", "eval_episodes", "checkpoint_freq"):
         if key in cfg:
             _positive_int(cfg, key, where, env_id)
+    if "eval_seed" in cfg:
+        val = cfg["eval_seed"]
+        if isinstance(val, float) and val.is_integer():
+            val = int(val)
+        if isinstance(val, bool) or not isinstance(val, int) or not 0 <= val <= 2**31 - 1:
+            raise ValueError(f"{where}, {env_id}: eval_seed = {cfg['eval_seed']!r} is not "
+                             "allowed; allowed: an integer in [0, 2147483647]")
+        cfg["eval_seed"] = val
     if cfg.get("policy", "MlpPolicy") != "MlpPolicy":
         raise ValueError(
             f"{where}, {env_id}: policy {cfg['policy']!r} is not allowed; allowed: 'MlpPolicy'"
@@ -351,18 +497,33 @@ def _check_entry(cfg: dict, algo: str, env_id: str, where: str) -> None:
             f"{where}, {env_id}: normalize = {norm!r} is not allowed; allowed: "
             "true, false or a mapping of VecNormalize arguments"
         )
-    for key in ("learning_rate", "clip_range"):
-        val = cfg.get(key)
-        if isinstance(val, str):
-            try:
-                ok = val.startswith("lin_") and float(val[4:]) > 0
-            except ValueError:
-                ok = False
-            if not ok:
-                raise ValueError(
-                    f"{where}, {env_id}: {key} = {val!r} is not allowed; allowed: a number "
-                    "or 'lin_<positive number>' (linear decay to 0)"
-                )
+    algo_args = _algo_arguments(algo)
+    for key in [k for k in cfg if k in HYPERPARAMETER_RANGES and k in algo_args]:
+        low = None
+        if algo == "ppo" and key == "batch_size" and cfg.get("normalize_advantage", True):
+            low = 2  # SB3's assert: advantage normalization of a batch of 1 gives NaN
+        cfg[key] = check_hyperparameter(
+            algo, key, cfg[key], f"{where}, {env_id}: {key} = {cfg[key]!r} is not allowed",
+            low=low)
+    if algo == "ppo" and cfg.get("normalize_advantage", True):
+        n_steps = cfg.get("n_steps", 2048)
+        if n_steps * cfg["n_envs"] < 2:  # SB3's assert: `n_steps * n_envs` > 1
+            raise ValueError(
+                f"{where}, {env_id}: n_steps = {n_steps} x n_envs = {cfg['n_envs']} is not "
+                "allowed; allowed: n_steps * n_envs > 1 (advantage normalization)")
+    norm_cfg = cfg.get("normalize")
+    if isinstance(norm_cfg, dict):
+        for key, (lo, hi, lo_open) in (("gamma", (0.0, 1.0, True)),
+                                       ("clip_obs", (0.0, math.inf, True)),
+                                       ("clip_reward", (0.0, math.inf, True)),
+                                       ("epsilon", (0.0, math.inf, True))):
+            if key in norm_cfg:
+                v = norm_cfg[key]
+                if (isinstance(v, bool) or not isinstance(v, int | float)
+                        or not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo)):
+                    rng = f"(0, {hi:g}]" if hi != math.inf else "> 0"
+                    raise ValueError(f"{where}, {env_id}: normalize.{key} = {v!r} is not "
+                                     f"allowed; allowed: a finite number {rng}")
     if "action_delay" in cfg:
         from .wrappers import check_delay
 

@@ -220,10 +220,16 @@ class ScheduleRows:
 
 def optimum_policy(path):
     """``(name, kind, params, factory)`` of the schedule saved by ``rodsleeve optimize --out
-    FILE``."""
+    FILE``; a failed result (``"success": false``: no optimum) is a ``ValueError``."""
     from .optimize import load_schedule
 
     actions, tail, res = load_schedule(path)
+    if res.get("success") is False:  # `rodsleeve optimize` found no optimum: not a baseline
+        why = str(res.get("message") or "no optimum").splitlines()[0]
+        raise ValueError(
+            f"optimum file {str(path)!r} is a failed `rodsleeve optimize` result (success: "
+            f"false; {why}); allowed: a result with an optimum (success: true)"
+        )
     params = {"file": str(path), "check_time": res.get("check_time")}
     return (
         "optimized open-loop (CEM)",
@@ -877,6 +883,11 @@ def _plan(env_id, episodes, baselines, ramp_rates, n_extra):
     return rows * steps
 
 
+#: The real-valued fields of :class:`PolicyStats` (NaN where they do not apply: null in JSON).
+_STATS_REALS = ("success_rate", "mean_return", "mean_restabilize_time", "mean_tracking_error",
+                "mean_max_deflection", "max_deflection")
+
+
 def _kept_baselines(path: pathlib.Path, seed, episodes, env_kwargs, options):
     """``(baselines, sweep)`` of a saved evaluation on the same episodes, else None."""
     import json
@@ -899,8 +910,14 @@ def _kept_baselines(path: pathlib.Path, seed, episodes, env_kwargs, options):
     base = []
     for b in old["baselines"]:
         d = {k: v for k, v in b.items() if k in names}
+        # the JSON file keeps a NaN (no time: no success, or not this task) as null
+        for key in _STATS_REALS:
+            if d.get(key) is None:
+                d[key] = math.nan
         for key in ("outcomes", "restabilize_times", "returns"):
             d[key] = tuple(d.get(key, ()))
+        for key in ("restabilize_times", "returns"):
+            d[key] = tuple(math.nan if v is None else v for v in d[key])
         base.append(PolicyStats(**d))
     sw = old.get("sweep")
     sweep = None

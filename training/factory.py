@@ -31,6 +31,7 @@ __all__ = [
     "normalize_kwargs",
     "require_training_deps",
     "TRAIN_EXTRA_HINT",
+    "TRAIN_MODULES",
     "deterministic_torch",
     "numba_threads",
     "run_name",
@@ -105,21 +106,36 @@ def numba_threads(n: int = 1):
 TRAIN_EXTRA_HINT = 'pip install -e ".[train]"'
 
 
-def require_training_deps(what: str = "training") -> None:
+#: The modules of the ``[train]`` extra (pyproject.toml) that training imports: torch,
+#: stable-baselines3 and tensorboard (the run's logger writes TensorBoard event files).
+TRAIN_MODULES = ("torch", "stable_baselines3", "tensorboard")
+
+
+def require_training_deps(what: str = "training", tensorboard: bool = False) -> None:
     """A ``ValueError`` with a one-line hint naming the extra (the command line prints it as
-    one line, exit status 2) when torch or stable-baselines3 is not installed."""
+    one line, exit status 2) when torch or stable-baselines3 is not installed, or
+    (``tensorboard``: a command that trains and so logs to TensorBoard) tensorboard."""
     import importlib
+    import importlib.util
 
     missing = []
-    for mod in ("torch", "stable_baselines3"):
+    for mod in TRAIN_MODULES if tensorboard else TRAIN_MODULES[:2]:
         try:
-            importlib.import_module(mod)
-        except ImportError:
+            if mod == "tensorboard":  # found is enough (torch.utils.tensorboard imports it)
+                found = importlib.util.find_spec(mod) is not None
+            else:
+                importlib.import_module(mod)
+                found = True
+        except (ImportError, ValueError):
+            found = False
+        if not found:
             missing.append(mod)
     if missing:
+        names = ", ".join(missing[:-1]) + " and " + missing[-1] if len(missing) > 1 else (
+            missing[0])
         raise ValueError(
-            f"{what} needs {' and '.join(missing)}, which is not installed; install the "
-            f"training extra: {TRAIN_EXTRA_HINT}"
+            f"{what} needs {names}, which {'are' if len(missing) > 1 else 'is'} not "
+            f"installed; install the training extra: {TRAIN_EXTRA_HINT}"
         )
 
 

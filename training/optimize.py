@@ -10,7 +10,9 @@ cross-entropy method (CEM; Rubinstein 1999) samples a population of schedules fr
 diagonal Gaussian, runs every candidate on the same episodes in one batched vector env
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, one kernel call per
 step for all rods), refits the Gaussian to the elite fraction and keeps the best schedule
-seen. Cost of an episode: its time to restabilize (``info["restabilize_time"]``, T0) when it
+seen (the fastest that succeeds on every episode; until one does, the one with the fewest
+failed episodes and then the lowest cost), which competes again in every iteration.
+Cost of an episode: its time to restabilize (``info["restabilize_time"]``, T0) when it
 succeeds within ``time_cap``; otherwise ``time_cap + 10 + 100 d`` with ``d`` the mean
 distance ``|(l_in, u2) - (l_eq, u2_eq)|`` [lbar] from the quasi-static state after the
 horizon (how much vibration the schedule leaves: success is "settled within ``settle_tol``
@@ -254,8 +256,8 @@ def _outcome(spec, success_rate: float, check_success_rate: float) -> tuple:
     if success_rate > 0:
         return False, 1, (f"the best schedule restabilized on {spec.model} but on none of the "
                           f"{spec.episodes} episode(s) on {spec.check_model}: no optimum")
-    return False, 1, (f"no schedule succeeded: the best of the {n} schedules tried "
-                      f"restabilized on none of the {spec.episodes} episode(s), on "
+    return False, 1, (f"no schedule succeeded: the best (lowest-cost) of the {n} schedules "
+                      f"tried restabilized on none of the {spec.episodes} episode(s), on "
                       f"{spec.model} or on {spec.check_model}: no optimum (try more "
                       "iterations, a larger population or another horizon)")
 
@@ -325,6 +327,9 @@ def optimize(spec: OptimizeSpec) -> OptimizeResult:
     std = np.full(dim, float(spec.init_std))
     n_elite = max(2, int(round(spec.elite_fraction * spec.population)))
     best_p, best_t = None, math.inf
+    # until a schedule succeeds on every episode, the best one tried is the first in the
+    # ranking (:func:`_rank_keys`: fewest failed episodes, then lowest mean cost)
+    best_key = (math.inf, math.inf)
     history = []
     evals = 0
     kw = dict(env_kwargs, model=spec.model)
@@ -350,8 +355,10 @@ def optimize(spec: OptimizeSpec) -> OptimizeResult:
                     t_top = float(times[top].mean())
                     if t_top < best_t:
                         best_t, best_p = t_top, pop[top].copy()
-                elif best_p is None:
-                    best_p = pop[top].copy()
+                elif best_t == math.inf:  # no full success yet: the lowest cost so far
+                    key = (int((~ok[top]).sum()), float(ret[top].mean()))
+                    if key < best_key:
+                        best_key, best_p = key, pop[top].copy()
                 elite = pop[order[:n_elite]]
                 mean = elite.mean(axis=0)
                 frac = 1.0 - it / max(spec.iterations - 1, 1)

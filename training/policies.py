@@ -27,6 +27,7 @@ import pathlib
 import numpy as np
 
 __all__ = [
+    "FITS_KEYS",
     "SHIPPED_DIR",
     "NumpyPolicy",
     "PolicyMismatchError",
@@ -262,8 +263,10 @@ def _reset_options_of(env) -> dict:
 def trained_ranges(meta: dict, task: str, alpha_max: float) -> dict:
     """The scene ranges a policy was trained on, from its export's ``meta``: ``{name: (lo,
     hi)}`` for ``alpha`` (the per-episode tilt, rad), ``tilt`` (Tilt: the range the agent
-    may steer in, rad), ``damping``, ``reference_period`` [T0], ``reference_amplitude``, and
-    the fixed ``q``, ``lhat``, ``dt``, ``max_load_rate`` (lo = hi). Defaults are the env's
+    may steer in, rad), ``damping``, ``reference_period`` [T0], ``reference_amplitude``,
+    ``action_delay`` [control steps], the fixed ``q``, ``lhat``, ``dt``, ``max_load_rate``,
+    ``load_margin``, Tilt's ``max_tilt_rate`` and (no load control) ``load_ramp_time`` (lo
+    = hi), and ``obs_scale`` (the observation scales, a pair of equal tuples). Defaults are the env's
     (``alpha``: 20 deg, or 0.75 alpha_max(q) where alpha_max(q) < 20 deg; Tilt: alpha_max(q)
     + 3 deg, tilt range (alpha - 10 deg, alpha))."""
     cfg = meta.get("config") or {}
@@ -275,7 +278,11 @@ def trained_ranges(meta: dict, task: str, alpha_max: float) -> dict:
         default_alpha = math.radians(20.0) if alpha_max > math.radians(20.0) else 0.75 * alpha_max
     alpha = float(kw.get("alpha", default_alpha))
     out = {key: _span(kw.get(key), d) for key, d in
-           (("q", 0.3), ("lhat", 0.5), ("dt", 0.05), ("max_load_rate", 1.0))}
+           (("q", 0.3), ("lhat", 0.5), ("dt", 0.05), ("max_load_rate", 1.0),
+            ("load_margin", 0.25))}
+    # the action latency: the config's (a wrapper's drawn range) or the env's own argument
+    out["action_delay"] = _span(cfg.get("action_delay", kw.get("action_delay")), 0)
+    out["obs_scale"] = _obs_scale_key(task, kw)
     out["alpha"] = _span(opts.get("alpha", kw.get("alpha_range")), alpha)
     out["damping"] = _span(opts.get("damping"), kw.get("damping", 0.05))
     out["reference_period"] = _span(
@@ -290,7 +297,23 @@ def trained_ranges(meta: dict, task: str, alpha_max: float) -> dict:
         lo, hi = _span(kw.get("tilt_range"), None) if kw.get("tilt_range") is not None else (
             alpha - math.radians(10.0), alpha)
         out["tilt"] = (max(lo, ALPHA_MIN), max(hi, out["alpha"][1]))
+        # the tilt action's scale (Tilt's max_load_rate); the load ramp without load control
+        out["max_tilt_rate"] = _span(kw.get("max_tilt_rate"), math.radians(10.0))
+        if not kw.get("control_load", True):
+            out["load_ramp_time"] = _span(kw.get("load_ramp_time"), 20.0)
     return out
+
+
+def _obs_scale_key(task, kw) -> tuple:
+    """The observation scales (:func:`envs.base.observation_scales`) of the env arguments
+    ``kw``, as a pair of equal tuples: the policy reads observations divided by them (they
+    follow ``max_load_rate``, ``max_tilt_rate`` and ``reward_horizon``)."""
+    from envs.base import observation_scales
+
+    keys = ("max_load_rate", "max_tilt_rate", "reward_horizon")
+    sc = tuple(float(x) for x in observation_scales(
+        task, **{k: kw[k] for k in keys if kw.get(k) is not None}))
+    return sc, sc
 
 
 def env_ranges(env, options: dict | None = None) -> dict:
@@ -298,7 +321,11 @@ def env_ranges(env, options: dict | None = None) -> dict:
     ``options`` it resets with (``options``, else those of a ``ResetOptions`` wrapper)."""
     cfg = env.unwrapped.config
     opts = _reset_options_of(env) if options is None else dict(options)
-    out = {key: (float(getattr(cfg, key)),) * 2 for key in ("q", "lhat", "dt", "max_load_rate")}
+    out = {key: (float(getattr(cfg, key)),) * 2
+           for key in ("q", "lhat", "dt", "max_load_rate", "load_margin")}
+    out["action_delay"] = (float(cfg.action_delay),) * 2
+    sc = tuple(float(x) for x in cfg.obs_scale)
+    out["obs_scale"] = (sc, sc)
     out["alpha"] = _span(opts.get("alpha"), tuple(cfg.alpha_range))
     out["damping"] = _span(opts.get("damping"), cfg.damping)
     out["reference_period"] = _span(opts.get("reference_period"), tuple(cfg.reference_period))
@@ -307,15 +334,29 @@ def env_ranges(env, options: dict | None = None) -> dict:
     )
     if cfg.task == "tilt":
         out["tilt"] = (float(cfg.tilt_lo), float(cfg.tilt_hi))
+        out["max_tilt_rate"] = (float(cfg.max_tilt_rate),) * 2
+        if not cfg.control_load:
+            out["load_ramp_time"] = (float(cfg.load_ramp_time),) * 2
     return out
 
 
 _RANGE_UNITS = {"alpha": "rad", "tilt": "rad", "reference_period": "T0", "lhat": "lbar",
-                "dt": "T0", "max_load_rate": "1/T0"}
+                "dt": "T0", "max_load_rate": "1/T0", "max_tilt_rate": "rad/T0",
+                "load_ramp_time": "T0", "action_delay": "control steps"}
 _RANGE_NAMES = {"alpha": "tilt", "tilt": "tilt range", "damping": "damping",
                 "reference_period": "reference period", "reference_amplitude":
                 "reference amplitude"}
 
+
+#: The quantities :func:`policy_fits_env` compares, in order (Track adds the reference
+#: period and amplitude): the env arguments that change the dynamics, the action's meaning
+#: or the observation's scale. Not compared: the fidelity settings of the modal family
+#: (``n_modes``, ``modes_tol``, ``time_tol``, ``tolerance``, ``validity_tol``: the reference
+#: model is accepted), the reward (``reward_weights``, ``deviation_scale``), the success and
+#: failure tests (``straight_tol``, ``settle_tol``, ``hold_time``, ``tilt_tol``,
+#: ``jump_dwell``) and ``observation_noise`` (a robustness condition, not a scene).
+FITS_KEYS = ("q", "lhat", "dt", "max_load_rate", "max_tilt_rate", "load_ramp_time",
+             "load_margin", "action_delay", "obs_scale", "alpha", "tilt", "damping")
 
 #: Models a policy may move between: the modal model and the reference (the converged end of
 #: the same modal family: the same equations, more modes, finer substeps) are one family; the
@@ -346,10 +387,14 @@ def policy_fits_env(policy: NumpyPolicy, env, options: dict | None = None) -> tu
     model of its training model's family (:func:`model_family`: ``modal`` and ``reference``
     are one; a policy trained on the modal model is not valid on the quasistatic one, whose
     speed limit it does not know, nor on the adaptive ``auto`` one, a different model),
-    the same ``q``, ``lhat``, ``dt``, ``max_load_rate`` and number of actions, and every
-    range the env draws from (tilt, Tilt's steering range, damping, Track's reference period
-    and amplitude; :func:`env_ranges`) inside the trained one (:func:`trained_ranges`). The
-    reason names the first quantity outside, with both ranges."""
+    the same ``q``, ``lhat``, ``dt``, ``max_load_rate``, ``load_margin``, number of
+    actions, Tilt's ``max_tilt_rate`` (the tilt action's scale) and, without load control,
+    ``load_ramp_time``, the same observation scales (``reward_horizon`` sets the time's), an
+    action delay inside the trained one, and every range the env draws from (tilt, Tilt's
+    steering range, damping, Track's reference period and amplitude; :func:`env_ranges`)
+    inside the trained one (:func:`trained_ranges`); :data:`FITS_KEYS` lists what is
+    compared and what is not. The reason names the first quantity outside, with both
+    ranges."""
     cfg = env.unwrapped.config
     meta = policy.meta
     kw = dict((meta.get("config") or {}).get("env_kwargs") or {})
@@ -370,11 +415,21 @@ def policy_fits_env(policy: NumpyPolicy, env, options: dict | None = None) -> tu
         )
     trained = trained_ranges(meta, cfg.task, cfg.alpha_max)
     have = env_ranges(env, options)
-    keys = ["q", "lhat", "dt", "max_load_rate", "alpha", "tilt", "damping"]
+    keys = list(FITS_KEYS)
     if cfg.task == "track":
         keys += ["reference_period", "reference_amplitude"]
     for key in keys:
-        if key not in trained:
+        if key not in trained or key not in have:
+            continue
+        if key == "obs_scale":  # the scales the observations are divided by
+            if trained[key][0] != have[key][0]:
+                horizon = getattr(cfg, "reward_horizon", None)
+                return False, (
+                    "the env scales its observations differently from the training scene "
+                    f"(reward_horizon = {horizon:g} T0 gives the time scale "
+                    f"{have[key][0][-1]:g}, trained {trained[key][0][-1]:g})"
+                    if trained[key][0][:-1] == have[key][0][:-1] else
+                    "the env scales its observations differently from the training scene")
             continue
         (tlo, thi), (elo, ehi) = trained[key], have[key]
         tol = 1e-9 * max(1.0, abs(thi))

@@ -173,7 +173,14 @@ def check_grid(grid: dict, algo: str, name: str = "grid") -> dict:
     ``--grid`` on the command line), the key and the value."""
     import inspect
 
-    from .config import SPECIAL_KEYS, _algo_arguments, algo_class, check_algo
+    from .config import (
+        HYPERPARAMETER_RANGES,
+        SPECIAL_KEYS,
+        _algo_arguments,
+        algo_class,
+        check_algo,
+        check_hyperparameter,
+    )
 
     check_algo(algo)
     params = inspect.signature(algo_class(algo).__init__).parameters
@@ -212,6 +219,12 @@ def check_grid(grid: dict, algo: str, name: str = "grid") -> dict:
                             else "")
                     raise ValueError(f"{what}; allowed: a finite number{more} (the {algo} "
                                      f"default is {default!r})")
+            if key in HYPERPARAMETER_RANGES:  # the value's range (SB3's asserts, meaning)
+                v = check_hyperparameter(algo, key, v, what)
+            elif key in _INT_KEYS:
+                low = 0 if key == "eval_seed" else 1
+                if v < low:
+                    raise ValueError(f"{what}; allowed: an integer >= {low}")
             kept.append(v)
         if len({repr(v) for v in kept}) != len(kept):
             raise ValueError(f"{name} {key}={list(vals)!r} is not allowed (a value given "
@@ -383,6 +396,20 @@ def _check(spec: SweepSpec, names: dict | None = None):
         raise ValueError(
             f"{n('cpus_per_trial')} = {spec.cpus_per_trial!r} is not allowed; allowed: (0, 1024]"
         )
+    if spec.backend == "ray" and not spec.address:
+        # a local Ray has num_cpus CPUs: a trial asking for more would wait for ever
+        cpus = spec.num_cpus or os.cpu_count() or 1
+        given = (f"{n('num_cpus')} = {spec.num_cpus}" if spec.num_cpus
+                 else f"the local Ray's {cpus} CPU(s) (this machine's count; "
+                      f"{n('num_cpus')} to change)")
+        if float(spec.cpus_per_trial) > cpus:
+            raise ValueError(
+                f"{n('cpus_per_trial')} = {spec.cpus_per_trial:g} is more than {given}: no "
+                f"trial could start; allowed: at most {cpus} CPU(s) per trial")
+    if spec.address is not None and (not isinstance(spec.address, str)
+                                     or not spec.address.strip()):
+        raise ValueError(f"{n('address')} = {spec.address!r} is not allowed; allowed: 'auto', "
+                         "HOST:PORT or ray://HOST:PORT of a running Ray cluster")
     if not isinstance(spec.grid, dict):
         raise ValueError(  # noqa: TRY004 (a ValueError: one line on the command line)f"{n('grid')} = {spec.grid!r} is not allowed; allowed: a mapping of "
                          "config keys to lists of values")
@@ -400,15 +427,67 @@ def _check(spec: SweepSpec, names: dict | None = None):
              what=f"{n('name')} template", allowed=NAME_FIELDS)
 
 
-def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -> list[dict]:
+#: Seconds :func:`_ray_connect` waits for the cluster of ``--address`` to answer.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def _import_ray():
     try:
         import ray
-        from ray import tune
+        from ray import tune  # noqa: F401
     except ImportError:
         raise ValueError(
             f"rodsleeve sweep runs on Ray Tune, which is not installed; install the tune extra: "
             f"{TUNE_EXTRA_HINT} (or run with --backend serial)"
         ) from None
+    return ray
+
+
+def _probe_address(address: str, what: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """A ``ValueError`` naming ``what`` (the option ``--address``) unless something accepts a
+    TCP connection at the cluster address (``HOST:PORT``, ``ray://HOST:PORT``; ``auto``: the
+    address Ray finds, if any) within ``timeout`` seconds: ``ray.init(address=...)`` has no
+    timeout and retries an address where no cluster answers for minutes."""
+    import socket
+
+    addr = address.strip()
+    if addr.startswith("ray://"):
+        addr = addr[len("ray://"):]
+    if addr in ("auto", "local"):
+        try:
+            from ray._private.services import canonicalize_bootstrap_address
+
+            found = canonicalize_bootstrap_address(addr)
+        except Exception:  # a private helper: leave the lookup to ray.init
+            return
+        if found is None:
+            raise ValueError(f"{what} {address!r}: no running Ray cluster was found (start one "
+                             "with `ray start --head`); allowed: the address of a running "
+                             "cluster")
+        addr = found
+    host, sep, port = addr.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{what} {address!r} is not allowed; allowed: 'auto', HOST:PORT or "
+                         "ray://HOST:PORT of a running Ray cluster")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise ValueError(f"{what} {address!r}: no Ray cluster answers at {host}:{port} within "
+                         f"{timeout:g} s ({why}); allowed: the address of a running cluster "
+                         "(`ray start --head`)") from None
+
+
+def _ray_connect(spec: SweepSpec, names: dict | None = None) -> bool:
+    """Start the local Ray, or connect to the cluster of ``spec.address`` (probed first, see
+    :func:`_probe_address`), before the sweep folder is made; a cluster with fewer CPUs than
+    ``cpus_per_trial`` is a ``ValueError``. Returns whether this call started Ray (then the
+    caller shuts it down)."""
+    ray = _import_ray()
+    what = (names or {}).get("address", "address")
+    if ray.is_initialized():
+        return False
     root = str(pathlib.Path(__file__).resolve().parent.parent)
     env_vars = {
         "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p),
@@ -416,58 +495,75 @@ def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -
         "OMP_NUM_THREADS": "1",
         "RAY_AIR_NEW_OUTPUT": "0",
     }
-    started = False
-    if not ray.is_initialized():
-        kw = dict(runtime_env={"env_vars": env_vars}, log_to_driver=False,
-                  include_dashboard=False, configure_logging=False)
-        if spec.address:
+    kw = dict(runtime_env={"env_vars": env_vars}, log_to_driver=False,
+              include_dashboard=False, configure_logging=False)
+    if spec.address:
+        _probe_address(spec.address, what)
+        try:
             ray.init(address=spec.address, **kw)
-        else:
-            # Ray starts its workers at niceness 15 (its `worker_niceness` default): on a
-            # machine shared with other work a trial then gets almost no CPU (measured: 229
-            # env steps/s against 8,000 at niceness 0). The local Ray runs them at the
-            # driver's priority unless the user set RAY_worker_niceness.
-            saved = os.environ.get(WORKER_NICENESS_VAR)
-            os.environ.setdefault(WORKER_NICENESS_VAR, "0")
-            try:
-                ray.init(num_cpus=spec.num_cpus or os.cpu_count(), **kw)
-            finally:
-                if saved is None:
-                    os.environ.pop(WORKER_NICENESS_VAR, None)
-        started = True
-    try:
-        def trainable(config):
-            tune.report(run_trial(configs[config["trial"]]))
-
-        tuner = tune.Tuner(
-            tune.with_resources(trainable, {"cpu": float(spec.cpus_per_trial)}),
-            param_space={"trial": tune.grid_search(list(range(len(configs))))},
-            tune_config=tune.TuneConfig(
-                num_samples=1,
-                trial_dirname_creator=lambda t: f"trial_{t.config['trial']:03d}",
-            ),
-            run_config=tune.RunConfig(
-                name="tune",
-                storage_path=str((sweep_dir / "ray").resolve()),
-                verbose=0,
-                failure_config=tune.FailureConfig(max_failures=0),
-            ),
-        )
-        import contextlib
-        import sys
-
-        with contextlib.redirect_stdout(sys.stderr):  # Tune's tables: keep stdout for --json
-            grid = tuner.fit()
-        if grid.errors:
-            raise ValueError(f"{len(grid.errors)} sweep trial(s) failed; first: {grid.errors[0]}")
-        rows = [dict(r.metrics) for r in grid]
-        unfinished = [i for i, r in enumerate(rows) if "point_id" not in r]
-        if unfinished:  # stopped trials (Ctrl-C) are not in grid.errors
-            raise RuntimeError(f"{len(unfinished)} sweep trial(s) did not finish "
-                               f"(interrupted?); no results written")
-    finally:
-        if started:
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise ValueError(f"{what} {spec.address!r}: cannot connect to the Ray cluster "
+                             f"({first})") from None
+        try:
+            cpus = float(ray.cluster_resources().get("CPU", 0.0))
+        except Exception:  # noqa: BLE001 - the count is a check, not a requirement
+            cpus = math.inf
+        if float(spec.cpus_per_trial) > cpus:
             ray.shutdown()
+            cpt = (names or {}).get("cpus_per_trial", "cpus_per_trial")
+            raise ValueError(f"{cpt} = {spec.cpus_per_trial:g} is more than the {cpus:g} CPU(s) "
+                             f"of the cluster at {spec.address}: no trial could start; allowed: "
+                             f"at most {cpus:g}")
+        return True
+    # Ray starts its workers at niceness 15 (its `worker_niceness` default): on a
+    # machine shared with other work a trial then gets almost no CPU (measured: 229
+    # env steps/s against 8,000 at niceness 0). The local Ray runs them at the
+    # driver's priority unless the user set RAY_worker_niceness.
+    saved = os.environ.get(WORKER_NICENESS_VAR)
+    os.environ.setdefault(WORKER_NICENESS_VAR, "0")
+    try:
+        ray.init(num_cpus=spec.num_cpus or os.cpu_count(), **kw)
+    finally:
+        if saved is None:
+            os.environ.pop(WORKER_NICENESS_VAR, None)
+    return True
+
+
+def _ray_trials(spec: SweepSpec, configs: list[dict], sweep_dir: pathlib.Path) -> list[dict]:
+    """The trials on the Ray that :func:`_ray_connect` started or joined."""
+    _import_ray()
+    from ray import tune
+
+    def trainable(config):
+        tune.report(run_trial(configs[config["trial"]]))
+
+    tuner = tune.Tuner(
+        tune.with_resources(trainable, {"cpu": float(spec.cpus_per_trial)}),
+        param_space={"trial": tune.grid_search(list(range(len(configs))))},
+        tune_config=tune.TuneConfig(
+            num_samples=1,
+            trial_dirname_creator=lambda t: f"trial_{t.config['trial']:03d}",
+        ),
+        run_config=tune.RunConfig(
+            name="tune",
+            storage_path=str((sweep_dir / "ray").resolve()),
+            verbose=0,
+            failure_config=tune.FailureConfig(max_failures=0),
+        ),
+    )
+    import contextlib
+    import sys
+
+    with contextlib.redirect_stdout(sys.stderr):  # Tune's tables: keep stdout for --json
+        grid = tuner.fit()
+    if grid.errors:
+        raise ValueError(f"{len(grid.errors)} sweep trial(s) failed; first: {grid.errors[0]}")
+    rows = [dict(r.metrics) for r in grid]
+    unfinished = [i for i, r in enumerate(rows) if "point_id" not in r]
+    if unfinished:  # stopped trials (Ctrl-C) are not in grid.errors
+        raise RuntimeError(f"{len(unfinished)} sweep trial(s) did not finish "
+                           f"(interrupted?); no results written")
     keep = set(_row_keys(spec.eval_delays))
     return [{k: v for k, v in r.items() if k in keep} for r in rows]
 
@@ -554,13 +650,12 @@ def run_sweep(spec: SweepSpec, names: dict | None = None) -> SweepResult:
     """Run the sweep (see the module docstring); raises ``ValueError`` for a bad argument,
     before any folder is made or any trial runs (``names``: the names its message gives the
     fields, e.g. the command line's options ``{"eval_seed": "--eval-seed"}``)."""
-    from .evaluate import _TASKS
     from .factory import require_training_deps, run_name
 
     _check(spec, names)
     if spec.config is not None:  # Ray workers run in their own folders: an absolute path
         spec = dataclasses.replace(spec, config=str(pathlib.Path(spec.config).resolve()))
-    require_training_deps("rodsleeve sweep")
+    require_training_deps("rodsleeve sweep", tensorboard=True)
     grid = check_grid(dict(spec.grid), spec.algo, (names or {}).get("grid", "grid"))
     spec = dataclasses.replace(spec, grid=grid)
     points = grid_points(grid)
@@ -585,6 +680,20 @@ def run_sweep(spec: SweepSpec, names: dict | None = None) -> SweepResult:
                     timesteps=spec.timesteps or 0, n_envs=spec.n_envs or 0,
                     what=f"{(names or {}).get('name', 'name')} template",
                     allowed=NAME_FIELDS)
+    started = _ray_connect(spec, names) if spec.backend == "ray" else False
+    try:
+        return _run_in_folder(spec, points, name)
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
+
+
+def _run_in_folder(spec: SweepSpec, points: list, name: str) -> SweepResult:
+    """The part of :func:`run_sweep` after every check (and, on Ray, after Ray is up): the
+    sweep folder, the trials, the results."""
+    from .evaluate import _TASKS
     from .train import _unique_dir
 
     sweep_dir = _unique_dir(pathlib.Path(spec.out), name)

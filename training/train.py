@@ -262,7 +262,7 @@ def train(args: TrainArgs) -> TrainResult:
 
     from .factory import deterministic_torch, numba_threads, require_training_deps
 
-    require_training_deps("rodsleeve train")
+    require_training_deps("rodsleeve train", tensorboard=True)
     check_int("numba_threads", args.numba_threads, 1, 256)
     check_int("torch_threads", args.torch_threads, 1, 256)
     with deterministic_torch(args.torch_threads), numba_threads(args.numba_threads):
@@ -322,7 +322,11 @@ def _train(args: TrainArgs) -> TrainResult:
     venv = build_env(stage_env_kwargs(cfg, 0), args.seed, norm)  # the curriculum's first stage
     for stage in range(1, len(cfg.get("curriculum") or []) + 1):  # each stage's env arguments
         make_vec_env(args.env_id, 1, args.seed, stage_env_kwargs(cfg, stage)).close()
-    run_dir.mkdir(parents=True)
+    try:
+        run_dir.mkdir(parents=True)
+    except OSError as exc:  # e.g. /proc/x as root: one line, not a traceback
+        raise ValueError(f"out = {args.out!r}: the run folder {str(run_dir)!r} cannot be made "
+                         f"({exc.strerror or exc}); allowed: a writable folder") from None
     with open(run_dir / "config.yaml", "w", encoding="utf-8") as fh:
         yaml.safe_dump({"env_id": args.env_id, "algo": args.algo, **cfg}, fh, sort_keys=False)
     with open(run_dir / "args.yaml", "w", encoding="utf-8") as fh:
