@@ -51,3 +51,35 @@ def test_track_demo_plot_draws_the_reference(tmp_path, kept_figures, capsys):
 def test_other_tasks_draw_no_reference(tmp_path, kept_figures, capsys):
     ax = _demo("RodSleeve/Restabilize-v0", tmp_path, kept_figures)
     assert not [line for line in ax.get_lines() if line.get_label().startswith("u_ref")]
+
+
+def test_demo_oracle_path_breaks_at_a_snap(tmp_path, kept_figures):
+    """The left panel's oracle paths: a snap (q 0.45, 20 deg: u2 0.44 -> 0.82 at p 0.348) is
+    a gap and an arrow, not a dashed line of equilibria."""
+    import math
+    from types import SimpleNamespace
+
+    from dynamics.equilibrium import loading_path
+    from training.cli_demo import _plot
+
+    q, lhat, alpha = 0.45, 0.5, math.radians(20.0)
+    cfg = SimpleNamespace(q=q, lhat=lhat, model_kind="quasistatic", task="restabilize")
+    env = SimpleNamespace(unwrapped=SimpleNamespace(config=cfg))
+    n = 20
+    t = np.linspace(0.0, 1.0, n)
+    rows = np.column_stack([t, np.linspace(0.0, 0.5, n), np.full(n, alpha), np.zeros(n),
+                            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)])
+    _plot(rows, env, tmp_path / "demo.png", "RodSleeve/Restabilize-v0")
+    (fig,) = [f for f in kept_figures if f is not None and len(f.axes) >= 3]
+    ax = fig.axes[0]
+    lp = loading_path(q, alpha, 600, lhat)
+    (snap,) = [e for e in lp.events if e.kind == "snap"]
+    a = (lp.u2[snap.index], lp.p[snap.index])
+    b = (lp.u2[snap.index + 1], lp.p[snap.index + 1])
+    (path_line,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("oracle path")]
+    x, y = (np.asarray(v, dtype=float) for v in path_line.get_data())
+    for k in range(len(x) - 1):  # no drawn segment joins the states before and after
+        assert not ((x[k], y[k]) == a and (x[k + 1], y[k + 1]) == b)
+    arrows = [c for c in ax.texts if getattr(c, "arrow_patch", None) is not None]
+    assert any(np.allclose(c.xy, b) and np.allclose(c.xyann, a) for c in arrows)
+    assert any("snap" in tx.get_text() for tx in ax.get_legend().get_texts())
