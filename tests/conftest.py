@@ -67,3 +67,19 @@ def tiny_ppo_config(tmp_path):
         return path
 
     return write
+
+
+@pytest.fixture
+def kept_figures(monkeypatch):
+    """The figures the plotting functions close, kept open for inspection (closed after)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kept = []
+    real_close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
+    yield kept
+    for fig in kept:
+        real_close(fig)

@@ -2,22 +2,6 @@
 ``u_ref(t)`` the agent tracks, beside the rod's ``u2`` (review s17, item 12)."""
 
 import numpy as np
-import pytest
-
-
-@pytest.fixture
-def kept_figures(monkeypatch):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    kept = []
-    real_close = plt.close
-    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
-    yield kept
-    for fig in kept:
-        real_close(fig)
 
 
 def _demo(env_id, tmp_path, kept):

@@ -14,22 +14,6 @@ from dynamics.equilibrium import loading_path, restabilization_map
 from dynamics.params import spring_stiffness_from_q
 
 
-@pytest.fixture
-def kept_figures(monkeypatch):
-    """The figures the plotting functions close, kept open for inspection."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    kept = []
-    real_close = plt.close
-    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
-    yield kept
-    for fig in kept:
-        real_close(fig)
-
-
 def _segments_joining(ax, a, b):
     """Lines of ``ax`` that join the points ``a`` and ``b`` by one straight, drawn segment."""
     found = []

@@ -12,6 +12,7 @@ import math
 import pytest
 
 import rodsleeve_cli
+from cli_helpers import cli, refused
 
 
 def _strict(text: str):
@@ -22,28 +23,7 @@ def _strict(text: str):
     return json.loads(text, parse_constant=bad)
 
 
-def _cli(argv, capsys):
-    """``(rc, stdout, stderr lines)`` of ``rodsleeve argv`` (argparse's exit as its status)."""
-    try:
-        rc = rodsleeve_cli.main(argv)
-    except SystemExit as exc:
-        rc = exc.code
-    cap = capsys.readouterr()
-    lines = [ln for ln in cap.err.splitlines() if ln.strip()
-             and not ln.startswith("rodsleeve: compiling")]
-    return rc, cap.out, lines
-
-
-def _refused(argv, capsys, *words, out_dir=None):
-    rc, _, err = _cli(argv, capsys)
-    assert rc == 2, (argv, rc, err)
-    assert len(err) == 1, (argv, err)
-    for w in words:
-        assert w in err[0], (argv, w, err[0])
-    assert "Traceback" not in err[0]
-    if out_dir is not None:
-        assert not any(out_dir.iterdir()), (argv, list(out_dir.iterdir()))
-    return err[0]
+_cli, _refused = cli, refused
 
 
 SMALL_SWEEP = ["sweep", "--backend", "serial", "--timesteps", "256", "--n-envs", "2",

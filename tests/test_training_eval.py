@@ -15,6 +15,7 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
+from cli_helpers import train_tiny_run
 
 import envs  # noqa: F401
 from training.policies import (
@@ -101,16 +102,7 @@ def test_ranges_inside_the_trained_ones_fit():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     pytest.importorskip("stable_baselines3")
-    root = tmp_path_factory.mktemp("evalruns")
-    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    r = subprocess.run(
-        [sys.executable, "-m", "rodsleeve_cli", "train", "--timesteps", "512", "--n-envs", "4",
-         "--model", "quasistatic", "--out", str(root), "--run-name", "tiny", "--eval-freq", "0",
-         "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress"],
-        check=False, capture_output=True, text=True, timeout=600, env=env,
-    )
-    assert r.returncode == 0, r.stderr
-    return root / "tiny"
+    return train_tiny_run(tmp_path_factory.mktemp("evalruns"))
 
 
 def test_robustness_table_and_kept_baselines(tiny_run):

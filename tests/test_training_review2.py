@@ -18,34 +18,11 @@ import socket
 import sys
 
 import pytest
-
-import rodsleeve_cli
+from cli_helpers import cli, refused, train_tiny_run
 
 RESTAB, TILT = "RodSleeve/Restabilize-v0", "RodSleeve/Tilt-v0"
 
-
-def _cli(argv, capsys):
-    """``(rc, stdout, stderr lines)`` of ``rodsleeve argv`` (argparse's exit as its status)."""
-    try:
-        rc = rodsleeve_cli.main(argv)
-    except SystemExit as exc:
-        rc = exc.code
-    cap = capsys.readouterr()
-    lines = [ln for ln in cap.err.splitlines() if ln.strip()
-             and not ln.startswith("rodsleeve: compiling")]
-    return rc, cap.out, lines
-
-
-def _refused(argv, capsys, *words, out_dir=None):
-    rc, _, err = _cli(argv, capsys)
-    assert rc == 2, (argv, rc, err)
-    assert len(err) == 1, (argv, err)
-    for w in words:
-        assert w in err[0], (argv, w, err[0])
-    assert "Traceback" not in err[0]
-    if out_dir is not None and out_dir.exists():
-        assert not any(out_dir.iterdir()), (argv, list(out_dir.iterdir()))
-    return err[0]
+_cli, _refused = cli, refused
 
 
 TRAIN = ["train", "--timesteps", "64", "--n-envs", "2", "--eval-freq", "0",
@@ -58,18 +35,7 @@ SWEEP = ["sweep", "--backend", "serial", "--timesteps", "64", "--n-envs", "2",
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     pytest.importorskip("stable_baselines3")
-    import subprocess
-
-    root = tmp_path_factory.mktemp("review2runs")
-    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    r = subprocess.run(
-        [sys.executable, "-m", "rodsleeve_cli", "train", "--timesteps", "512", "--n-envs", "4",
-         "--model", "quasistatic", "--out", str(root), "--run-name", "tiny", "--eval-freq", "0",
-         "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress"],
-        check=False, capture_output=True, text=True, timeout=600, env=env,
-    )
-    assert r.returncode == 0, r.stderr
-    return root / "tiny"
+    return train_tiny_run(tmp_path_factory.mktemp("review2runs"))
 
 
 def test_agent_only_evaluation_prints_kept_baselines_without_a_time(tiny_run, capsys):
