@@ -77,12 +77,13 @@ def _plot_path_curve(ax, path, x, y, color, *, stable=None, label=None, stable_s
                      unstable_style=None, unstable_color=None):
     """Draw one loading path ``(x, y)``: stable solid, unstable dashed, and each snap as a
     dotted arrow from the state before the jump to the state after it, never as a line of
-    equilibria. Returns whether a snap was drawn."""
+    equilibria. ``x``, ``y`` may be a leading part of the path (its first ``len(x)`` points):
+    the snaps past it are left out. Returns whether a snap was drawn."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if stable is None:
         stable = path.stable if path.stable is not None else np.ones(len(x), dtype=bool)
-    stable = np.asarray(stable, dtype=bool)
-    jumps = _snap_jumps(path)
+    stable = np.asarray(stable, dtype=bool)[:len(x)]
+    jumps = [(i, j) for i, j in _snap_jumps(path) if j < len(x)]
     cuts = [0] + [j for _, j in jumps] + [len(x)]
     first = True
     for a, b in zip(cuts[:-1], cuts[1:]):

@@ -271,31 +271,25 @@ def _plot(rows, env, path, env_id):
     import numpy as np
 
     from dynamics.equilibrium import loading_path
-    from dynamics.figures import SNAP_STYLE, _snap_jumps, _snap_legend_entry
+    from dynamics.figures import _plot_path_curve, _snap_legend_entry
 
     cfg = env.unwrapped.config
     t, p, a, u2, u2eq, l_in, l_eq, u_ref = rows.T
     fig, axs = plt.subplots(1, 3, figsize=(15, 4))
     ax = axs[0]
     snapped = False
-    for alpha in sorted({round(float(a[0]), 9), round(float(a[-1]), 9),
-                         round(float(np.min(a)), 9)}):
+    tilts = sorted({round(float(a[0]), 9), round(float(a[-1]), 9), round(float(np.min(a)), 9)})
+    for k, alpha in enumerate(tilts):
         lp = loading_path(cfg.q, alpha, 600, cfg.lhat)
         keep = int(np.count_nonzero(lp.p <= max(p.max() * 1.1, 0.1)))  # p rises along a path
-        x, y = lp.u2[:keep].astype(float), lp.p[:keep].astype(float)
-        jumps = [(i, j) for i, j in _snap_jumps(lp) if j < keep]
-        for i, j in reversed(jumps):  # a snap is a jump, not equilibria: no line across it
-            x, y = np.insert(x, j, np.nan), np.insert(y, j, np.nan)
-        (line,) = ax.plot(x, y, "--", lw=1,
-                          label=f"oracle path, alpha = {math.degrees(alpha):.1f} deg")
-        for i, j in jumps:
-            ax.annotate("", xy=(lp.u2[j], lp.p[j]), xytext=(lp.u2[i], lp.p[i]),
-                        arrowprops=dict(arrowstyle="->", color=line.get_color(), shrinkA=0,
-                                        shrinkB=0, **SNAP_STYLE))
-        snapped = snapped or bool(jumps)
+        # dashed, and a snap a jump (a gap and an arrow), not a line of equilibria
+        snapped |= _plot_path_curve(ax, lp, lp.u2[:keep], lp.p[:keep], f"C{k}",
+                                    stable=np.ones(keep, dtype=bool),
+                                    label=f"oracle path, alpha = {math.degrees(alpha):.1f} deg",
+                                    stable_style=dict(ls="--", lw=1))
     if snapped:
         _snap_legend_entry(ax)
-    ax.plot(u2, p, "-", lw=1.5, label=f"rod ({cfg.model_kind})")
+    ax.plot(u2, p, "-", lw=1.5, color=f"C{len(tilts)}", label=f"rod ({cfg.model_kind})")
     ax.set_xlabel("tip deflection u2 / lbar")
     ax.set_ylabel("load p = P / (k lbar)")
     ax.legend(fontsize=7)
