@@ -272,9 +272,9 @@ def test_shipped_paper_figures_are_the_commands_output(tmp_path):
     import matplotlib
     from PIL import Image
 
-    if matplotlib.__version__ != FIGURES_MATPLOTLIB:  # another rasterizer: pixels may move
-        pytest.skip(f"the shipped figures were drawn by matplotlib {FIGURES_MATPLOTLIB}, "
-                    f"this is {matplotlib.__version__}")
+    # the matplotlib that drew them: pixel for pixel; another one rasterizes text and
+    # antialiasing a little differently, so there the same size and at most 5 % of the pixels
+    same_matplotlib = matplotlib.__version__ == FIGURES_MATPLOTLIB
     docs = Path(__file__).resolve().parents[1] / "docs" / "figures"
     written = figures.paper_figures(str(tmp_path))
     assert len(written) == 7
@@ -284,5 +284,8 @@ def test_shipped_paper_figures_are_the_commands_output(tmp_path):
         old = np.asarray(Image.open(shipped))
         assert new.shape == old.shape, shipped.name
         differ = int(np.any(new != old, axis=-1).sum())
-        assert differ == 0, (f"{shipped.name}: {differ} pixels differ; regenerate with "
-                             "python -m rodsleeve_cli figures --out docs/figures")
+        allowed = 0 if same_matplotlib else int(0.05 * new.shape[0] * new.shape[1])
+        assert differ <= allowed, (
+            f"{shipped.name}: {differ} pixels differ (matplotlib {matplotlib.__version__}, "
+            f"the figures' {FIGURES_MATPLOTLIB}); regenerate with "
+            "python -m rodsleeve_cli figures --out docs/figures")
